@@ -21,18 +21,21 @@
 //! are exact (to f32) near flat faces and within about half a cell near
 //! edges and corners (tested below). The sign is right wherever a plate is at
 //! least two cells thick. Distances are negative inside an obstacle. Inside a
-//! union of boxes, a face covered by another box (two boxes that abut, as the
-//! pieces of a wall around a hole) is not an exit, so it does not set the
-//! depth; for meshes, an overlap of two obstacles may under-estimate depth
-//! near the covered faces. An open (not closed) mesh is given a skin one cell
-//! thick on each side so that it has an inside.
+//! pile of boxes the depth is the distance to the pile's boundary: the parts
+//! of the boxes' faces no other solid covers ([`crate::union_boundary`]), so
+//! neither the seam between two abutting pieces of a wall nor a face covered
+//! in part (a tube's block over its neighbours) misleads it. A mesh's own
+//! surface counts whole: where two obstacles overlap, the depth may be
+//! under-estimated near a mesh face inside the other. An open (not closed)
+//! mesh is given a skin one cell thick on each side so that it has an inside.
 
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
 
-use crate::collision::{CollisionWorld, Obstacle};
-use crate::na::{Isometry3, Point3, Unit, Vector3};
+use crate::collision::CollisionWorld;
+use crate::na::{Point3, Unit, Vector3};
 use crate::point_shell::PointShell;
 use crate::space::ConfigSpace;
+use crate::union_boundary::UnionBoundary;
 use crate::{Config, Real};
 
 /// Cells along a brick's edge.
@@ -431,111 +434,76 @@ fn parallel_map<T: Send + Default + Clone>(
 
 /// Exact signed distances to the union of the obstacles.
 struct Sampler<'a> {
-    obstacles: &'a [Obstacle],
     world: &'a CollisionWorld,
+    boundary: UnionBoundary,
 }
 
 impl<'a> Sampler<'a> {
     fn new(world: &'a CollisionWorld) -> Self {
         Sampler {
-            obstacles: &world.obstacles,
             world,
+            boundary: UnionBoundary::new(world),
         }
     }
 
     fn distance(&self, p: &Point3<Real>) -> Real {
-        if self.obstacles.is_empty() {
+        let obstacles = &self.world.obstacles;
+        if obstacles.is_empty() {
             return Real::MAX / 4.0;
         }
-        // Outside every obstacle the union's distance is the smallest one;
-        // inside, it is the deepest exit over the obstacles holding p.
+        // Outside every obstacle the union's distance is the smallest one.
+        // Inside, it is the distance to the union's boundary: the uncovered
+        // parts of the boxes' faces, or the surface of a mesh holding p.
         let mut outside = Real::INFINITY;
-        let mut inside: Option<Real> = None;
-        for (i, o) in self.obstacles.iter().enumerate() {
-            let d = self.signed(i, o, p);
-            if d < 0.0 {
-                inside = Some(inside.map_or(d, |m: Real| m.min(d)));
+        let mut inside = false;
+        let mut in_box = None;
+        let mut depth = Real::INFINITY;
+        for o in obstacles {
+            if let Some(c) = o.solid.shape.as_cuboid() {
+                let l = o.pose.inverse_transform_point(p);
+                let q = l.coords.abs() - c.half_extents;
+                if q.max() > 0.0 {
+                    outside = outside.min(q.map(|v| v.max(0.0)).norm());
+                } else {
+                    inside = true;
+                    // The box's own depth: the deepest fallback, for a point
+                    // whose every box face is covered.
+                    in_box = Some(in_box.map_or(-q.max(), |d: Real| d.max(-q.max())));
+                }
+                continue;
+            }
+            let proj = o.solid.shape.project_point(&o.pose, p, false);
+            let d = (proj.point - p).norm();
+            if o.solid.closed {
+                if o.solid.shape.contains_point(&o.pose, p) {
+                    inside = true;
+                    depth = depth.min(d);
+                } else {
+                    outside = outside.min(d);
+                }
+            } else if d < SKIN {
+                inside = true;
+                depth = depth.min(SKIN - d);
             } else {
-                outside = outside.min(d);
+                outside = outside.min(d - SKIN);
             }
         }
-        inside.unwrap_or(outside)
-    }
-
-    fn signed(&self, i: usize, o: &Obstacle, p: &Point3<Real>) -> Real {
-        if let Some(c) = o.solid.shape.as_cuboid() {
-            return self.box_distance(i, &o.pose, &c.half_extents, p);
+        if !inside {
+            return outside;
         }
-        let proj = o.solid.shape.project_point(&o.pose, p, false);
-        let d = (proj.point - p).norm();
-        if o.solid.closed {
-            if o.solid.shape.contains_point(&o.pose, p) {
-                -d
-            } else {
-                d
-            }
-        } else {
-            d - SKIN_CELLS * DEFAULT_CELL
-        }
-    }
-
-    /// The box's signed distance, where inside only faces that are not
-    /// covered by another obstacle count as exits.
-    fn box_distance(
-        &self,
-        i: usize,
-        pose: &Isometry3<Real>,
-        h: &Vector3<Real>,
-        p: &Point3<Real>,
-    ) -> Real {
-        let l = pose.inverse_transform_point(p);
-        let q = l.coords.abs() - h;
-        if q.max() > 0.0 {
-            return q.map(|v| v.max(0.0)).norm();
-        }
-        let mut best = Real::INFINITY;
-        let mut fallback = Real::INFINITY;
-        for k in 0..3 {
-            for side in [-1.0 as Real, 1.0] {
-                let depth = h[k] - side * l[k];
-                fallback = fallback.min(depth);
-                if depth >= best {
-                    continue;
-                }
-                // The exit point on this face, nudged just outside it.
-                let mut x = l;
-                x[k] = side * (h[k] + EXPOSURE_NUDGE);
-                if !self.covered(i, &(pose * x)) {
-                    best = depth;
-                }
+        if let Some(fallback) = in_box {
+            depth = self.boundary.distance(self.world, p, depth);
+            if !depth.is_finite() {
+                depth = fallback;
             }
         }
-        // Every face covered (deep in a pile of boxes): the plain box depth.
-        -(if best.is_finite() { best } else { fallback })
-    }
-
-    fn covered(&self, except: usize, x: &Point3<Real>) -> bool {
-        let probe = Aabb::new(*x, *x);
-        self.world.obstacles_near(&probe).any(|j| {
-            j != except && {
-                let o = &self.obstacles[j];
-                match o.solid.shape.as_cuboid() {
-                    Some(c) => {
-                        let l = o.pose.inverse_transform_point(x);
-                        (l.coords.abs() - c.half_extents).max() <= 0.0
-                    }
-                    None => o.solid.closed && o.solid.shape.contains_point(&o.pose, x),
-                }
-            }
-        })
+        -depth
     }
 }
 
-/// How far past a face its exit point is tested for cover (metres): below a
-/// cell, above f32 rounding at metre scale.
-const EXPOSURE_NUDGE: Real = 1.0e-4;
-/// Half-thickness given to open meshes, in cells of [`DEFAULT_CELL`].
-const SKIN_CELLS: Real = 1.0;
+/// Half-thickness given to open meshes (metres): one cell of
+/// [`DEFAULT_CELL`].
+const SKIN: Real = DEFAULT_CELL;
 
 /// The exact signed distance used to build a field, for tests and tools
 /// that want to check a field against it.
@@ -546,8 +514,9 @@ pub fn exact_distance(world: &CollisionWorld, p: &Point3<Real>) -> Real {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::Solid;
+    use crate::collision::{Obstacle, Solid};
     use crate::mesh::Mesh;
+    use crate::na::Isometry3;
     use crate::rng::Rng;
 
     fn boxes(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {

@@ -8,7 +8,8 @@
 //! - [`mesh`] and [`scene`]: the part and the obstacles, loaded from files.
 //! - [`collision`]: the validity checker; [`validation`]: edge (local path)
 //!   validation that cannot tunnel; [`distance_field`] and [`point_shell`]:
-//!   the voxmap-pointshell contact query of the haptic arm and operator state.
+//!   the voxmap-pointshell contact query of the haptic arm and operator state;
+//!   [`union_boundary`]: depths inside piles of boxes, for the field.
 //! - [`nn`]: nearest-neighbour search; [`roadmap`]: nodes, edges, connected
 //!   components.
 //! - [`planner`]: RRT and BiRRT, and `add_configuration`.
@@ -39,6 +40,7 @@ pub mod rng;
 pub mod roadmap;
 pub mod scene;
 pub mod space;
+pub mod union_boundary;
 pub mod validation;
 
 /// parry3d's scalar type (`f32`).

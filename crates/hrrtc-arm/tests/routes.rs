@@ -95,3 +95,54 @@ fn the_route_operator_gets_through_the_hole_of_wall_hole() {
         );
     }
 }
+
+/// The narrow-tunnels tube is built from four blocks whose faces cover each
+/// other in part: the arm must keep the part in the channel (a field that
+/// measured depth to the tube's far end threw it through the wall), and the
+/// operator must not chase a surface that is no longer there when the part
+/// leaves the tube (its hand used to run off out of the scene).
+#[test]
+fn the_route_operator_goes_through_narrow_tunnels_and_stays_in_the_scene() {
+    let s = shipped("narrow_tunnels.toml");
+    let w = Arc::new(ArmWorld::build(&s).expect("field"));
+    let params = ArmParams::for_scene(&s);
+    // One tick moves the part at most its speed limit, plus a projection
+    // out of the deepest allowed penetration.
+    let step_limit = params.proxy.max_speed * params.period as f32 + params.contact.max_depth;
+    let (lo, hi) = (s.space.min, s.space.max);
+    let margin = 0.01;
+    for seed in 1..=3 {
+        let mut arm = arm(&w, params.clone(), s.start);
+        let mut op = RouteOperator::new(
+            s.route.clone(),
+            s.space.radius,
+            RouteParams::default(),
+            seed,
+        );
+        let mut last = s.start.translation.vector;
+        for _ in 0..60_000 {
+            let st = arm.step(&mut op);
+            let p = st.proxy.translation.vector;
+            assert!(
+                (p - last).norm() <= step_limit,
+                "seed {seed}: the part jumped {:.4} m at t = {:.3} s",
+                (p - last).norm(),
+                st.time
+            );
+            assert!(
+                (0..3).all(|k| p[k] > lo[k] - margin && p[k] < hi[k] + margin),
+                "seed {seed}: the part left the scene at {p:?}, t = {:.3} s",
+                st.time
+            );
+            last = p;
+            if op.finished() {
+                break;
+            }
+        }
+        assert!(
+            op.reached_end(&arm.state().proxy),
+            "seed {seed}: stopped at {:?}",
+            arm.state().proxy.translation
+        );
+    }
+}

@@ -3,12 +3,15 @@
 //! orientation and reaction lag.
 //!
 //! The person aims at a point that runs ahead along the route but waits for
-//! the part (they watch the screen). When they feel a touch (late, by their
-//! reaction time), they switch the normal direction to force control: they
-//! keep pushing with `push_force` against what they feel while still
-//! aiming at the route along the surface, so they slide. Without force
-//! feedback (a 6D mouse) nothing is felt, so this never happens: the hand
-//! wanders off the surface or into it, as the paper's mouse users did. A
+//! the part (they watch the screen). When they see the part on a face and
+//! feel it pressed there (late, by their reaction time), they switch the
+//! normal direction to force control: they keep pushing with `push_force`
+//! against the face while still aiming at the route along it, so they
+//! slide. When the part leaves the face (out of a tube's mouth), the lean
+//! stays where the face was until the late feel catches up, so the hand
+//! does not run off after a surface that is gone. Without force feedback
+//! (a 6D mouse) nothing is felt, so none of this happens: the hand wanders
+//! off the surface or into it, as the paper's mouse users did. A
 //! person who makes no progress for a while backs off a little and tries
 //! again a little to the side. At the end of the route they watch the part
 //! settle and correct their aim by the error they see (fine positioning).
@@ -65,6 +68,17 @@ impl Default for RouteParams {
     }
 }
 
+/// A surface the operator leans on: its normal (device frame) and when it
+/// was last felt.
+#[derive(Clone, Copy, Debug)]
+struct Touch {
+    normal: Vector3<Real>,
+    time: f64,
+    /// Where the hand met the surface: the handle's depth along the normal
+    /// (device m) when the part was last seen on it.
+    depth: Real,
+}
+
 /// Time constant of the visual correction at the end of the route (s).
 const SETTLE_TIME: Real = 0.4;
 
@@ -87,8 +101,10 @@ pub struct RouteOperator {
     last_progress: f64,
     retry_until: f64,
     retry_offset: Vector3<Real>,
-    /// The normal of the last felt touch (device frame) and when.
-    touch: Option<(Vector3<Real>, f64)>,
+    /// The surface leaned on, if any.
+    touch: Option<Touch>,
+    /// Whether any force has been felt yet.
+    feels_forces: bool,
     /// Fine positioning at the end of the route (scene m): the person
     /// watches the part settle and corrects the aim by what they see.
     settle: Vector3<Real>,
@@ -138,6 +154,7 @@ impl RouteOperator {
             retry_until: -1.0,
             retry_offset: Vector3::zeros(),
             touch: None,
+            feels_forces: false,
             settle: Vector3::zeros(),
             done: false,
         }
@@ -251,21 +268,46 @@ impl Operator for RouteOperator {
         } else {
             p.touch_threshold
         };
-        if felt.norm() > threshold {
-            // The felt force also carries drag and inertia; the direction to
-            // lean in is the face the part is seen on, when it is seen on one.
-            let n = seen
-                .contact_normal
-                .filter(|n| n.dot(&felt) > 0.0)
-                .unwrap_or(felt.normalize());
-            self.touch = Some((n, seen.time));
+        // Once anything has been felt, the person knows the device renders
+        // contact (a 6D mouse never teaches them that).
+        self.feels_forces |= felt.norm() > p.touch_threshold;
+        let pressed = felt.norm() > threshold;
+        let leaning_now = self
+            .touch
+            .is_some_and(|t| seen.time - t.time <= p.touch_memory);
+        let touch_at = |normal: Vector3<Real>| Touch {
+            normal,
+            time: seen.time,
+            depth: normal.dot(&seen.handle.translation.vector),
+        };
+        match seen.contact_normal {
+            // A person leans on the face they see the part on and feel it
+            // pressed against; a force felt with the part seen free is drag
+            // or inertia, not a surface.
+            Some(n) if pressed && n.dot(&felt) > 0.0 => self.touch = Some(touch_at(n)),
+            // Seen on a face and felt nowhere: one who expects to feel it
+            // presses to find it.
+            Some(n) if self.feels_forces && !leaning_now => self.touch = Some(touch_at(n)),
+            None if pressed => {
+                // The part is seen to have left the surface, and the force
+                // in the hand, felt late, says it is still there: the lean
+                // goes on but where the surface was, so the hand stops a
+                // push's spring travel past it instead of chasing it into
+                // the void.
+                if let Some(t) = &mut self.touch {
+                    t.time = seen.time;
+                }
+            }
+            _ => {}
         }
         let leaning = self
             .touch
-            .filter(|(_, t)| seen.time - t <= p.touch_memory && seen.time >= self.retry_until);
-        if let Some((n, _)) = leaning {
+            .filter(|t| seen.time - t.time <= p.touch_memory && seen.time >= self.retry_until);
+        if let Some(Touch {
+            normal: n, depth, ..
+        }) = leaning
+        {
             let k = p.human.hand.stiffness;
-            let along = n.dot(&(target.translation.vector - seen.handle.translation.vector));
             // Where the route goes next, in scene axes (= device axes).
             let ahead = self
                 .intended((self.progress + LOOK_AHEAD).min(self.length()))
@@ -278,9 +320,10 @@ impl Operator for RouteOperator {
                 // mouth, say): a person stops pushing on what is behind.
                 self.touch = None;
             } else {
-                // Force control along the felt normal: the hand's spring
-                // supplies exactly `push_force` into the surface, whatever
-                // the aim's depth.
+                // Force control along the normal: the hand's spring supplies
+                // `push_force` into the surface where the hand met it,
+                // whatever the aim's depth.
+                let along = n.dot(&target.translation.vector) - depth;
                 target.translation.vector -= n * (along + p.push_force / k);
             }
         }

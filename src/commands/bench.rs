@@ -96,6 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     operator: row.operator,
                     seed,
                     cap,
+                    keep_first_plane: row.keep_first_plane,
                 };
                 match lockstep::run(&cfg) {
                     Ok(r) => {

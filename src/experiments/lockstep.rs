@@ -60,6 +60,8 @@ pub struct RunConfig {
     pub seed: u64,
     /// Virtual seconds after which the run counts as unsolved.
     pub cap: f64,
+    /// The paper's contact rule (see `scenarios::Row`).
+    pub keep_first_plane: bool,
 }
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -176,11 +178,18 @@ impl Device {
                 RouteParams::default(),
                 cfg.seed,
             ),
-            detector: ContactDetector::new(
-                &scene.world,
-                &scene.part_mesh.vertices,
-                DEFAULT_CONTACT_THRESHOLD,
-            ),
+            detector: {
+                let d = ContactDetector::new(
+                    &scene.world,
+                    &scene.part_mesh.vertices,
+                    DEFAULT_CONTACT_THRESHOLD,
+                );
+                if cfg.keep_first_plane {
+                    d.keeping_first_plane()
+                } else {
+                    d
+                }
+            },
             state: None,
             in_contact: 0,
         })

@@ -35,6 +35,9 @@ pub struct Row {
     pub alpha: f64,
     pub planner: PlannerKind,
     pub operator: Operator,
+    /// The paper's contact rule: keep the episode's first plane whatever
+    /// the part touches next (hrrtc moves to the surface touched now).
+    pub keep_first_plane: bool,
     pub paper: Option<Paper>,
 }
 
@@ -62,6 +65,7 @@ fn hrrtc(scene: &'static str, alpha: f64, p: Option<Paper>) -> Row {
         alpha,
         planner: interactive(alpha, ShooterKind::Hrrtc, ShooterParams::default()),
         operator: Operator::Haptic,
+        keep_first_plane: false,
         paper: p,
     }
 }
@@ -74,6 +78,7 @@ fn birrt(scene: &'static str) -> Row {
         alpha: 1.0,
         planner: PlannerKind::BiRrt,
         operator: Operator::None,
+        keep_first_plane: false,
         paper: None,
     }
 }
@@ -110,6 +115,7 @@ pub fn rows(table: Table) -> Vec<Row> {
                 alpha: 1.0,
                 planner: PlannerKind::Rrt,
                 operator: Operator::None,
+                keep_first_plane: false,
                 paper: paper(8037.0, 6919, 13836),
             },
             Row {
@@ -118,6 +124,7 @@ pub fn rows(table: Table) -> Vec<Row> {
                 alpha: 0.0,
                 planner: interactive(0.0, ShooterKind::Irrtc, ShooterParams::default()),
                 operator: Operator::Mouse,
+                keep_first_plane: false,
                 paper: paper(25.0, 961, 1920),
             },
             Row {
@@ -126,6 +133,7 @@ pub fn rows(table: Table) -> Vec<Row> {
                 alpha: 0.0,
                 planner: interactive(0.0, ShooterKind::Irrtc, ShooterParams::default()),
                 operator: Operator::Haptic,
+                keep_first_plane: false,
                 paper: paper(17.0, 1105, 2202),
             },
         ],
@@ -142,8 +150,10 @@ pub fn rows(table: Table) -> Vec<Row> {
         .into_iter()
         .map(|(a, p)| hrrtc("crossing_planes", a, p))
         .collect(),
-        // Each term of the ellipse removed in turn, and the orientation in
-        // contact fixed (I-RRT-C's rule), on crossing planes at α = 0.1.
+        // Each term of the ellipse removed in turn, the orientation in
+        // contact fixed (I-RRT-C's rule), and the paper's contact plane kept
+        // for a whole episode, on crossing planes at α = 0.1; the last on
+        // narrow tunnels too, where it matters most.
         Table::Ablation => {
             let alpha = 0.1;
             let base = ShooterParams::default();
@@ -161,6 +171,7 @@ pub fn rows(table: Table) -> Vec<Row> {
                     },
                 ),
                 operator: Operator::Haptic,
+                keep_first_plane: false,
                 paper: None,
             };
             let e = base.ellipse;
@@ -197,7 +208,24 @@ pub fn rows(table: Table) -> Vec<Row> {
                     alpha,
                     planner: interactive(alpha, ShooterKind::Irrtc, base),
                     operator: Operator::Haptic,
+                    keep_first_plane: false,
                     paper: None,
+                },
+                Row {
+                    label: "keeping the first contact plane (the paper's rule)".into(),
+                    keep_first_plane: true,
+                    ..with("", e, false)
+                },
+                Row {
+                    label: "narrow tunnels: H-RRT-C".into(),
+                    scene: "narrow_tunnels",
+                    ..with("", e, false)
+                },
+                Row {
+                    label: "narrow tunnels: keeping the first contact plane".into(),
+                    scene: "narrow_tunnels",
+                    keep_first_plane: true,
+                    ..with("", e, false)
                 },
             ]
         }

@@ -14,10 +14,19 @@
 //! obstacles count when the part collides with them.
 //!
 //! The sampling surface is the plane through the first contact of the episode,
-//! with the normal at that first contact (paper, section III); it stays fixed
-//! until contact ends, so sliding onto a neighbouring face keeps the first
-//! face's plane. The contact point follows the part: it is the middle of the
-//! part's vertices nearest to the plane, projected on it.
+//! with the normal at that first contact (paper, section III); sliding onto a
+//! neighbouring face keeps the first face's plane. The paper keeps it until
+//! contact ends and leaves switching to successive surfaces to future work
+//! (its operator chose surfaces by hand). hrrtc switches when the part has
+//! left the plane: its lowest vertex more than twice the contact threshold
+//! above it (lifted off, touching something else) or below it (gone past
+//! the face's edge: into a tube through its entry face, say); the contact
+//! then starts afresh on what the part touches now. Without that, a part
+//! that entered a tube stays in contact with the tube's front face all the
+//! way through, and every contact sample is drawn on that face, outside the
+//! tube. [`ContactDetector::keeping_first_plane`] restores the paper's rule.
+//! The contact point follows the part: it is the middle of the part's
+//! vertices nearest to the plane, projected on it.
 
 use crate::collision::CollisionWorld;
 use crate::na::{Point3, Unit, UnitQuaternion, Vector3};
@@ -84,6 +93,7 @@ pub struct ContactDetector {
     near: CollisionWorld,
     threshold: Real,
     vertices: Vec<Point3<Real>>,
+    follow_surfaces: bool,
 }
 
 impl ContactDetector {
@@ -101,6 +111,23 @@ impl ContactDetector {
             near: world.within(threshold),
             threshold,
             vertices,
+            follow_surfaces: true,
+        }
+    }
+
+    /// The paper's rule: an episode keeps its first plane until contact
+    /// ends, whatever the part touches meanwhile.
+    pub fn keeping_first_plane(mut self) -> Self {
+        self.follow_surfaces = false;
+        self
+    }
+
+    /// Whether the part at `q` has left the plane of `contact` (see the
+    /// module documentation).
+    fn left_plane(&self, q: &Config, contact: &Contact) -> bool {
+        self.follow_surfaces && {
+            let (_, low) = contact_point(&self.vertices, q, &contact.plane_point, &contact.normal);
+            low.abs() > 2.0 * self.threshold
         }
     }
 
@@ -216,7 +243,9 @@ impl OperatorState {
         });
 
         let contact = detector.touching(&q).and_then(|obstacle| {
-            let ongoing = previous.and_then(|p| p.contact);
+            let ongoing = previous
+                .and_then(|p| p.contact)
+                .filter(|c| !detector.left_plane(&q, c));
             let (plane_point, normal, start_orientation, obstacle) = match ongoing {
                 Some(c) => (c.plane_point, c.normal, c.start_orientation, c.obstacle),
                 None => {

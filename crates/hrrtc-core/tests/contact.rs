@@ -326,6 +326,74 @@ fn the_operator_state_enters_and_leaves_contact_with_the_face_normal() {
     assert_eq!(s3.contact.unwrap().force, Vector3::zeros());
 }
 
+/// A 0.1 m cube entering a square channel (12 cm wide, walls from x = 0)
+/// through the block's front face.
+fn channel() -> Arc<Scene> {
+    let text = r#"
+        [part]
+        box = [0.1, 0.1, 0.1]
+        [bounds]
+        min = [-0.5, -0.3, -0.3]
+        max = [0.8, 0.3, 0.3]
+        [start]
+        position = [-0.3, 0.0, 0.0]
+        [goal]
+        position = [0.7, 0.0, 0.0]
+        [[obstacles]]
+        name = "top"
+        box = [0.5, 0.6, 0.2]
+        position = [0.25, 0.0, 0.16]
+        [[obstacles]]
+        name = "bottom"
+        box = [0.5, 0.6, 0.2]
+        position = [0.25, 0.0, -0.16]
+        [[obstacles]]
+        name = "left"
+        box = [0.5, 0.2, 0.12]
+        position = [0.25, -0.16, 0.0]
+        [[obstacles]]
+        name = "right"
+        box = [0.5, 0.2, 0.12]
+        position = [0.25, 0.16, 0.0]
+        "#;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    Arc::new(Scene::from_toml(text, &dir, Path::new("channel")).unwrap())
+}
+
+#[test]
+fn contact_moves_to_the_channel_wall_once_the_part_is_past_the_entry_face() {
+    let scene = channel();
+    let read = |x: Real, y: Real| DeviceReading {
+        pose: Config::translation(x, y, 0.0),
+        force: Vector3::new(2.0, 0.0, 0.0),
+    };
+    // Against the block's front face (x = 0), off the channel's axis.
+    let at_face = read(-0.051, 0.05);
+    // In the mouth (4 mm in), 1 mm from the right wall (y = 0.06)...
+    let mouth = read(-0.046, 0.009);
+    // ... and then well inside, on the same wall.
+    let inside = read(0.1, 0.009);
+    for (d, follows) in [
+        (detector(&scene), true),
+        (detector(&scene).keeping_first_plane(), false),
+    ] {
+        let s0 = OperatorState::update(None, &at_face, &d).unwrap();
+        let c0 = s0.contact.expect("on the front face");
+        assert!(c0.normal.x < -0.999, "{:?}", c0.normal);
+        let s1 = OperatorState::update(Some(&s0), &mouth, &d).unwrap();
+        // Still within 6 mm of the front face's plane: the same episode.
+        assert_eq!(s1.contact.unwrap().plane_point, c0.plane_point);
+        let s2 = OperatorState::update(Some(&s1), &inside, &d).unwrap();
+        let c2 = s2.contact.expect("against the right wall");
+        if follows {
+            assert!(c2.normal.y < -0.999, "the wall's normal: {:?}", c2.normal);
+            assert!((c2.point.y - 0.06).abs() < 1e-3, "{:?}", c2.point);
+        } else {
+            assert_eq!(c2.plane_point, c0.plane_point);
+        }
+    }
+}
+
 #[test]
 fn accepted_contact_configurations_are_free_and_within_the_band_on_a_tilted_face() {
     let (scene, on, n) = tilted(0.0005);

@@ -61,3 +61,39 @@ fn smoke_table_writes_its_files_and_reproduces_from_the_seeds() {
     assert_eq!(log.lines().filter(|l| *l == "2 runs").count(), 3);
     assert!(a.join("smoke.md").exists());
 }
+
+#[test]
+fn realtime_smoke_runs_the_daemon_and_the_arm_and_leaves_out_what_they_cannot_run() {
+    let out_dir = std::env::temp_dir().join(format!("hrrtc-bench-rt-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_hrrtc"))
+        .args([
+            "bench",
+            "--table",
+            "smoke",
+            "--realtime",
+            "--seeds",
+            "1",
+            "--cap",
+            "60",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
+        .output()
+        .expect("the hrrtc binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("left out in real time: BiRRT (no operator)"),
+        "{stderr}"
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("wall clock"), "{table}");
+    let csv = std::fs::read_to_string(out_dir.join("smoke_realtime.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "the two H-RRT-C rows, one seed each: {csv}");
+    // wall_hole is solved in well under a second of planning once the
+    // operator has moved; 60 s is the margin for a loaded machine.
+    assert!(rows.iter().any(|r| r.contains(",true,")), "{csv}");
+    assert!(out_dir.join("smoke_realtime.log").exists());
+}

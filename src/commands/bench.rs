@@ -5,6 +5,11 @@
 //! `experiments::lockstep`), two runs at a time. The table is printed in the
 //! paper's columns with success and spread, and written as CSV, as an OMPL
 //! benchmark log and, for the α tables, as SVG plots.
+//!
+//! `--realtime` runs the rows the daemon can express on the wall clock
+//! instead, one at a time (each run takes the planner's core and the arm's):
+//! the planner daemon and the virtual arm over loopback, as `hrrtc demo`
+//! runs them (`experiments::realtime`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,6 +22,7 @@ use hrrtc_arm::ArmWorld;
 use hrrtc_core::scene::Scene;
 
 use crate::experiments::lockstep::{self, Operator, RunConfig, RunResult};
+use crate::experiments::realtime;
 use crate::experiments::report;
 use crate::experiments::scenarios::{rows, Table};
 
@@ -45,6 +51,10 @@ pub struct Args {
     /// Directory of the scene files.
     #[arg(long, default_value = "scenes")]
     scenes: PathBuf,
+    /// Run on the wall clock with the daemon and the arm over loopback, one
+    /// run at a time; rows the daemon cannot express are left out.
+    #[arg(long)]
+    realtime: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -63,6 +73,19 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             anyhow::bail!("no row of this table has α = {a}");
         }
     }
+    if args.realtime {
+        table.retain(|r| match realtime::unsupported(r) {
+            Some(why) => {
+                eprintln!("left out in real time: {} ({why})", r.label);
+                false
+            }
+            None => true,
+        });
+        if table.is_empty() {
+            anyhow::bail!("no row of this table can run in real time");
+        }
+    }
+    let jobs_at_once = if args.realtime { 1 } else { args.jobs.max(1) };
     // Scenes and their arm worlds (distance fields) are built once.
     let mut scenes: Vec<(&str, Arc<Scene>, Arc<ArmWorld>)> = Vec::new();
     for r in &table {
@@ -83,7 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let started = Instant::now();
     std::thread::scope(|s| {
-        for _ in 0..args.jobs.max(1) {
+        for _ in 0..jobs_at_once {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(i, seed)) = jobs.get(k) else { break };
@@ -98,16 +121,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     cap,
                     keep_first_plane: row.keep_first_plane,
                 };
-                match lockstep::run(&cfg) {
+                let outcome = if args.realtime {
+                    let file = args.scenes.join(format!("{}.toml", row.scene));
+                    realtime::run(row, &file, scene, world, seed, cap)
+                } else {
+                    lockstep::run(&cfg)
+                };
+                match outcome {
                     Ok(r) => {
                         eprintln!(
-                            "[{:>4}/{}] {} α={} seed {seed}: {} in {:.1} s (virtual), {} nodes, {:.1} s CPU",
+                            "[{:>4}/{}] {} α={} seed {seed}: {} in {:.1} s ({}), {} nodes, {:.1} s CPU",
                             k + 1,
                             jobs.len(),
                             row.label,
                             row.alpha,
                             if r.solved { "solved" } else { "NOT solved" },
                             r.time_s,
+                            if args.realtime { "wall clock" } else { "virtual" },
                             r.nodes,
                             r.cpu_s
                         );
@@ -133,18 +163,27 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|r| report::summarize(&r.iter().map(|x| x.1.clone()).collect::<Vec<_>>()))
         .collect();
-    let name = match args.table {
+    let table_name = match args.table {
         Table::One => "table1",
         Table::Two => "table2",
         Table::Three => "table3",
         Table::Ablation => "ablation",
         Table::Smoke => "smoke",
     };
-    let title = format!(
-        "{name}: {} seeds, cap {cap} s, {} planner iterations per 1 ms tick",
-        seeds,
-        lockstep::ITERATIONS_PER_TICK
-    );
+    let (name, title) = if args.realtime {
+        let name = format!("{table_name}_realtime");
+        let title = format!(
+            "{name}: {seeds} seeds, cap {cap} s of wall clock, daemon and arm over loopback"
+        );
+        (name, title)
+    } else {
+        let title = format!(
+            "{table_name}: {} seeds, cap {cap} s, {} planner iterations per 1 ms tick",
+            seeds,
+            lockstep::ITERATIONS_PER_TICK
+        );
+        (table_name.to_string(), title)
+    };
     println!("{}", report::table(&title, &table, &summaries, cap));
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

@@ -235,9 +235,14 @@ impl CpuClock {
 }
 
 fn thread_cpu() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
-    // Fields after the parenthesised command name; utime and stime are the
-    // 14th and 15th fields of the line, in clock ticks (100 per second).
+    cpu_seconds("/proc/thread-self/stat")
+}
+
+/// User plus system CPU time (s) from a Linux `stat` file of /proc: the
+/// 14th and 15th fields of its line, in clock ticks (100 per second).
+pub fn cpu_seconds(stat_file: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(stat_file).ok()?;
+    // Fields after the parenthesised command name.
     let rest = text.rsplit_once(')')?.1;
     let f: Vec<&str> = rest.split_whitespace().collect();
     let (u, s): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);

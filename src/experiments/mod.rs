@@ -3,10 +3,13 @@
 //!
 //! - [`lockstep`]: one run: the virtual arm, its operator and the planner in
 //!   one process on a virtual clock.
+//! - [`realtime`]: the same run on the wall clock, with the planner daemon
+//!   and the arm over loopback.
 //! - [`scenarios`]: the rows of each table.
 //! - [`report`]: medians and spreads, the printed tables, CSV, OMPL's
 //!   benchmark log and SVG plots.
 
 pub mod lockstep;
+pub mod realtime;
 pub mod report;
 pub mod scenarios;

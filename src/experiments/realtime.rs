@@ -1,0 +1,169 @@
+//! One real-time run: the planner daemon and the virtual arm with its
+//! simulated operator, talking over loopback TCP on the wall clock, as
+//! `hrrtc demo` runs them. It checks that the lockstep figures hold in the
+//! real setting, where the planner runs as fast as the machine lets it and
+//! the arm's device states arrive at their own rate.
+//!
+//! Only rows the daemon can express run this way: an interactive planner
+//! (H-RRT-C or I-RRT-C) with an operator, the default contact shooter
+//! settings and hrrtc's contact rule. Times are wall-clock seconds from the
+//! planner's start; CPU is the whole process's (planner, arm and operator).
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use hrrtc_arm::net::{self, NetArm, NetConfig};
+use hrrtc_arm::operator::{RouteOperator, RouteParams};
+use hrrtc_arm::servo::ServoConfig;
+use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
+use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
+use hrrtc_core::planner::{SourceCounter, SourceCounters};
+use hrrtc_core::scene::Scene;
+use hrrtc_proto::{Command, Link, Shooter, SourceCounts};
+use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams};
+
+use super::lockstep::{cpu_seconds, Operator, PlannerKind, RunResult};
+use super::scenarios::Row;
+
+const CONTROL_TIMEOUT: Duration = Duration::from_secs(2);
+/// How long the arm has to reach the daemon before the run is refused.
+const LINK_WAIT: Duration = Duration::from_secs(5);
+/// How often the daemon's status is read while planning.
+const POLL: Duration = Duration::from_millis(10);
+
+/// Why a row cannot run in real time, or `None` when it can.
+pub fn unsupported(row: &Row) -> Option<&'static str> {
+    let PlannerKind::Interactive(s) = &row.planner else {
+        return Some("no operator: the daemon plans only interactively");
+    };
+    if row.operator == Operator::None {
+        return Some("no operator");
+    }
+    let defaults = ShooterParams {
+        ellipse: s.shooter_params.ellipse,
+        ..ShooterParams::default()
+    };
+    let e = &s.shooter_params.ellipse;
+    if s.shooter_params != defaults || !(e.use_force && e.use_phi && e.use_theta) {
+        return Some("an ablation setting the daemon does not take");
+    }
+    if row.keep_first_plane {
+        return Some("the paper's contact rule, which the daemon does not take");
+    }
+    None
+}
+
+/// Runs `row` with `seed` on the daemon and the arm, until solved or `cap`
+/// wall-clock seconds.
+pub fn run(
+    row: &Row,
+    scene_file: &Path,
+    scene: &Arc<Scene>,
+    world: &Arc<ArmWorld>,
+    seed: u64,
+    cap: f64,
+) -> anyhow::Result<RunResult> {
+    if let Some(why) = unsupported(row) {
+        bail!("{} cannot run in real time: {why}", row.label);
+    }
+    let PlannerKind::Interactive(settings) = &row.planner else {
+        unreachable!("checked by unsupported")
+    };
+    let e = &settings.shooter_params.ellipse;
+    let params = PlannerParams {
+        alpha: settings.alpha,
+        shooter: match settings.shooter {
+            ShooterKind::Hrrtc => Shooter::Hrrtc,
+            ShooterKind::Irrtc => Shooter::Irrtc,
+            ShooterKind::None => Shooter::None,
+        },
+        contact: settings.shooter != ShooterKind::None,
+        ellipse_gain: e.gain as f64,
+        ellipse_min_area: e.min_area as f64,
+        ellipse_max_area: e.max_area as f64,
+        seed,
+    };
+    let daemon = Daemon::start(DaemonConfig {
+        endpoints: Endpoints::loopback_any_port(),
+        scene: Some(scene_file.to_path_buf()),
+        start: false,
+        params,
+        ..DaemonConfig::default()
+    })
+    .context("starting the daemon")?;
+    let endpoints = daemon.endpoints().clone();
+    let client = format!("hrrtc bench {}", env!("CARGO_PKG_VERSION"));
+    net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
+
+    let mut arm_params = ArmParams::for_scene(scene);
+    arm_params.feedback = row.operator == Operator::Haptic;
+    let arm = VirtualArm::new(world.clone(), arm_params, scene.start)?;
+    // The lockstep runs' operator: the route once, then holding at its end.
+    let operator = RouteOperator::new(
+        scene.route.clone(),
+        scene.space.radius,
+        RouteParams::default(),
+        seed,
+    );
+    let link = NetArm::spawn(
+        arm,
+        Box::new(operator),
+        ServoConfig::default(),
+        NetConfig::for_endpoints(&endpoints.device, &endpoints.publish),
+    )
+    .context("connecting the arm")?;
+    let waited = Instant::now();
+    while daemon.status().link != Link::Up {
+        if waited.elapsed() > LINK_WAIT {
+            let _ = link.stop();
+            let _ = daemon.join();
+            bail!("the daemon saw no device state in {LINK_WAIT:?}");
+        }
+        std::thread::sleep(POLL);
+    }
+
+    let cpu = cpu_seconds("/proc/self/stat");
+    net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
+        .context("starting the planner")?;
+    let started = Instant::now();
+    while !daemon.status().solved && started.elapsed().as_secs_f64() < cap {
+        std::thread::sleep(POLL);
+    }
+    let report = link.stop();
+    let cpu_s = match (cpu, cpu_seconds("/proc/self/stat")) {
+        (Some(a), Some(b)) => b - a,
+        _ => started.elapsed().as_secs_f64(),
+    };
+    let summary = daemon.join().context("stopping the daemon")?;
+    let s = &summary.status;
+    let solved = s.solved && summary.solution_time_s.is_some_and(|t| t <= cap);
+    let stats = &report.servo.arm.stats;
+    let counter = |c: &SourceCounts| SourceCounter {
+        drawn: c.drawn,
+        accepted: c.accepted,
+        rejected: c.rejected,
+    };
+    Ok(RunResult {
+        solved,
+        time_s: if solved {
+            summary.solution_time_s.unwrap_or(cap)
+        } else {
+            cap
+        },
+        cpu_s,
+        iterations: s.iterations,
+        nodes: s.nodes as usize,
+        edges: s.edges as usize,
+        collision_checks: s.collision_checks,
+        counters: SourceCounters {
+            random: counter(&s.sources.random),
+            operator: counter(&s.sources.operator),
+            contact: counter(&s.sources.contact),
+            ..SourceCounters::default()
+        },
+        contact_fraction: stats.contact_ticks as f64 / stats.ticks.max(1) as f64,
+        route_done: report.servo.operator.finished(),
+    })
+}

@@ -247,3 +247,25 @@ impl CollisionWorld {
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 }
+
+/// A world of axis-aligned boxes (full sizes, centres) around a 0.1 m cube,
+/// for the unit tests of the queries built on worlds.
+#[cfg(test)]
+pub(crate) fn boxes(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {
+    let obstacles = specs
+        .iter()
+        .enumerate()
+        .map(|(i, (size, at))| {
+            let solid = Solid::cuboid(*size);
+            let pose = Isometry3::translation(at[0], at[1], at[2]);
+            let aabb = solid.shape.compute_aabb(&pose);
+            Obstacle {
+                name: format!("box {i}"),
+                solid,
+                pose,
+                aabb,
+            }
+        })
+        .collect();
+    CollisionWorld::new(Solid::cuboid([0.1, 0.1, 0.1]), obstacles)
+}

@@ -514,29 +514,9 @@ pub fn exact_distance(world: &CollisionWorld, p: &Point3<Real>) -> Real {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::{Obstacle, Solid};
+    use crate::collision::boxes;
     use crate::mesh::Mesh;
-    use crate::na::Isometry3;
     use crate::rng::Rng;
-
-    fn boxes(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {
-        let obstacles = specs
-            .iter()
-            .enumerate()
-            .map(|(i, (size, at))| {
-                let solid = Solid::cuboid(*size);
-                let pose = Isometry3::translation(at[0], at[1], at[2]);
-                let aabb = solid.shape.compute_aabb(&pose);
-                Obstacle {
-                    name: format!("box {i}"),
-                    solid,
-                    pose,
-                    aabb,
-                }
-            })
-            .collect();
-        CollisionWorld::new(Solid::cuboid([0.1, 0.1, 0.1]), obstacles)
-    }
 
     fn region(h: Real) -> Aabb {
         Aabb::new(Point3::new(-h, -h, -h), Point3::new(h, h, h))

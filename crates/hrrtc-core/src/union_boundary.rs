@@ -374,27 +374,8 @@ fn crossing(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::Solid;
+    use crate::collision::boxes as world;
     use crate::rng::Rng;
-
-    fn world(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {
-        let obstacles = specs
-            .iter()
-            .enumerate()
-            .map(|(i, (size, at))| {
-                let solid = Solid::cuboid(*size);
-                let pose = Isometry3::translation(at[0], at[1], at[2]);
-                let aabb = solid.shape.compute_aabb(&pose);
-                Obstacle {
-                    name: format!("box {i}"),
-                    solid,
-                    pose,
-                    aabb,
-                }
-            })
-            .collect();
-        CollisionWorld::new(Solid::cuboid([0.1, 0.1, 0.1]), obstacles)
-    }
 
     /// A tube along x (|x| ≤ 0.2) with a 6 cm square channel, from four
     /// blocks the way the narrow-tunnels scene builds it (top and bottom

@@ -12,8 +12,9 @@
 //! does not run off after a surface that is gone. Without force feedback
 //! (a 6D mouse) nothing is felt, so none of this happens: the hand wanders
 //! off the surface or into it, as the paper's mouse users did. A
-//! person who makes no progress for a while backs off a little and tries
-//! again a little to the side. At the end of the route they watch the part
+//! person who makes no progress for a while backs off a little, looks again
+//! at where they are going (their misjudgment of that part of the route
+//! halves) and tries again a little to the side. At the end of the route they watch the part
 //! settle and correct their aim by the error they see (fine positioning).
 
 use hrrtc_core::na::{Isometry3, UnitQuaternion, Vector3};
@@ -247,14 +248,22 @@ impl Operator for RouteOperator {
             .to_device(&Config::from_parts(aim.translation, rotation));
         target.translation.vector += misplaced + drift + self.tremor.offset(seen.time);
 
-        // Stuck: back off along the felt force and sideways, then try again.
+        // Stuck: back off along the felt force and sideways, look again at
+        // where this part of the route goes (the misjudgment of its poses
+        // halves: a person corrects an aim they see failing), then try again.
         if !self.done && seen.time - self.last_progress > p.patience && seen.time > self.retry_until
         {
             let side = self.rng.unit_quaternion() * Vector3::x();
             let back = felt.try_normalize(1.0e-6).unwrap_or(Vector3::zeros());
-            self.retry_offset = (back * 0.004 + side * 0.003) / 1.0;
+            self.retry_offset = back * 0.004 + side * 0.003;
             self.retry_until = seen.time + 0.6;
             self.last_progress = seen.time;
+            for k in [segment, next] {
+                self.misplaced[k] *= 0.5;
+                self.misjudged[k] = UnitQuaternion::identity()
+                    .try_slerp(&self.misjudged[k], 0.5, 1.0e-6)
+                    .unwrap_or_else(UnitQuaternion::identity);
+            }
         }
         if seen.time < self.retry_until {
             target.translation.vector += self.retry_offset;

@@ -15,13 +15,11 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use hrrtc_arm::handle::HandCommand;
 use hrrtc_arm::net::{self, NetArm, NetConfig, NetReport};
-use hrrtc_arm::operator::{Observation, Operator, RouteOperator, RouteParams};
+use hrrtc_arm::operator::{BackAndForth, RouteParams};
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::scene::Scene;
-use hrrtc_core::{Config, Real};
 use hrrtc_proto::{Command, Link, SourceCounts, Status};
 use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams, Summary};
 
@@ -82,7 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         scene.route.clone()
     };
-    let operator = BackAndForth::new(route, scene.space.radius, args.seed);
+    let operator = BackAndForth::new(route, scene.space.radius, RouteParams::default(), args.seed);
     eprintln!(
         "arm ready in {:.1} s (workspace scale {:.2})",
         built.elapsed().as_secs_f64(),
@@ -176,47 +174,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             println!("not solved within {} s", args.time_limit);
             Ok(ExitCode::from(2))
         }
-    }
-}
-
-/// The route operator, again and again: a person who reaches the end of the
-/// route before the planner has joined start and goal goes back along it,
-/// then forth again, as the paper's operators kept moving the part until
-/// the planner had a solution. Each leg has its own tremor and errors.
-struct BackAndForth {
-    route: Vec<Config>,
-    radius: Real,
-    seed: u64,
-    legs: u64,
-    leg: RouteOperator,
-}
-
-impl BackAndForth {
-    fn new(route: Vec<Config>, radius: Real, seed: u64) -> Self {
-        let leg = RouteOperator::new(route.clone(), radius, RouteParams::default(), seed);
-        BackAndForth {
-            route,
-            radius,
-            seed,
-            legs: 1,
-            leg,
-        }
-    }
-}
-
-impl Operator for BackAndForth {
-    fn act(&mut self, seen: &Observation) -> HandCommand {
-        if self.leg.finished() {
-            self.route.reverse();
-            self.leg = RouteOperator::new(
-                self.route.clone(),
-                self.radius,
-                RouteParams::default(),
-                self.seed.wrapping_add(self.legs),
-            );
-            self.legs += 1;
-        }
-        self.leg.act(seen)
     }
 }
 

@@ -12,7 +12,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use hrrtc_arm::operator::{RouteOperator, RouteParams};
+use hrrtc_arm::operator::{BackAndForth, RouteParams};
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::operator::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
@@ -78,7 +78,7 @@ pub struct RunResult {
     pub counters: SourceCounters,
     /// Fraction of ticks the arm was in contact.
     pub contact_fraction: f64,
-    /// Whether the operator reached the end of its route.
+    /// Whether the operator reached the end of its route (at least once).
     pub route_done: bool,
 }
 
@@ -155,7 +155,7 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
 /// The arm, its operator and the operator state, stepped together.
 struct Device {
     arm: VirtualArm,
-    operator: RouteOperator,
+    operator: BackAndForth,
     detector: ContactDetector,
     state: Option<OperatorState>,
     in_contact: u64,
@@ -172,7 +172,7 @@ impl Device {
         params.feedback = cfg.operator == Operator::Haptic;
         Ok(Device {
             arm: VirtualArm::new(world, params, scene.start)?,
-            operator: RouteOperator::new(
+            operator: BackAndForth::new(
                 scene.route.clone(),
                 scene.space.radius,
                 RouteParams::default(),

@@ -15,10 +15,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use hrrtc_arm::net::{self, NetArm, NetConfig};
-use hrrtc_arm::operator::{RouteOperator, RouteParams};
+use hrrtc_arm::operator::{BackAndForth, RouteParams};
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
+use hrrtc_core::haptic_sampling::EllipseParams;
 use hrrtc_core::planner::{SourceCounter, SourceCounters};
 use hrrtc_core::scene::Scene;
 use hrrtc_proto::{Command, Link, Shooter, SourceCounts};
@@ -41,12 +42,18 @@ pub fn unsupported(row: &Row) -> Option<&'static str> {
     if row.operator == Operator::None {
         return Some("no operator");
     }
-    let defaults = ShooterParams {
-        ellipse: s.shooter_params.ellipse,
+    // The daemon takes the ellipse's gain and area limits, nothing else.
+    let e = &s.shooter_params.ellipse;
+    let expressible = ShooterParams {
+        ellipse: EllipseParams {
+            gain: e.gain,
+            min_area: e.min_area,
+            max_area: e.max_area,
+            ..EllipseParams::default()
+        },
         ..ShooterParams::default()
     };
-    let e = &s.shooter_params.ellipse;
-    if s.shooter_params != defaults || !(e.use_force && e.use_phi && e.use_theta) {
+    if s.shooter_params != expressible || s.device_min_motion.is_some() {
         return Some("an ablation setting the daemon does not take");
     }
     if row.keep_first_plane {
@@ -100,8 +107,8 @@ pub fn run(
     let mut arm_params = ArmParams::for_scene(scene);
     arm_params.feedback = row.operator == Operator::Haptic;
     let arm = VirtualArm::new(world.clone(), arm_params, scene.start)?;
-    // The lockstep runs' operator: the route once, then holding at its end.
-    let operator = RouteOperator::new(
+    // The lockstep runs' operator.
+    let operator = BackAndForth::new(
         scene.route.clone(),
         scene.space.radius,
         RouteParams::default(),

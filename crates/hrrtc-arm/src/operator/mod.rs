@@ -4,13 +4,16 @@
 //! An operator sees what a person at the device would (the handle, the part
 //! on the screen, the force in the hand) and answers with a
 //! [`HandCommand`]. [`RouteOperator`] follows a route like a person, with
-//! tremor, imprecision and reaction lag; [`ReplayOperator`] plays back a
+//! tremor, imprecision and reaction lag, and [`BackAndForth`] walks it
+//! again and again; [`ReplayOperator`] plays back a
 //! recorded device trajectory; [`StillOperator`] holds the handle still.
 
+mod back_and_forth;
 mod human;
 mod replay;
 mod route;
 
+pub use back_and_forth::BackAndForth;
 pub use human::{Drift, HumanModel, Perception, Tremor};
 pub use replay::ReplayOperator;
 pub use route::{RouteOperator, RouteParams};

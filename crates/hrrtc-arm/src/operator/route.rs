@@ -11,11 +11,12 @@
 //! stays where the face was until the late feel catches up, so the hand
 //! does not run off after a surface that is gone. Without force feedback
 //! (a 6D mouse) nothing is felt, so none of this happens: the hand wanders
-//! off the surface or into it, as the paper's mouse users did. A
-//! person who makes no progress for a while backs off a little, looks again
-//! at where they are going (their misjudgment of that part of the route
-//! halves) and tries again a little to the side. At the end of the route they watch the part
-//! settle and correct their aim by the error they see (fine positioning).
+//! off the surface or into it, as the paper's mouse users did. A person who
+//! makes no progress for a while backs off a little, looks again at where
+//! they are going (their misjudgment of that part of the route halves) and
+//! tries again a little to the side. At the end of the route they watch the
+//! part settle and correct their aim by the error they see (fine
+//! positioning).
 
 use hrrtc_core::na::{Isometry3, UnitQuaternion, Vector3};
 use hrrtc_core::rng::Rng;

@@ -122,13 +122,10 @@ impl ContactDetector {
         self
     }
 
-    /// Whether the part at `q` has left the plane of `contact` (see the
-    /// module documentation).
-    fn left_plane(&self, q: &Config, contact: &Contact) -> bool {
-        self.follow_surfaces && {
-            let (_, low) = contact_point(&self.vertices, q, &contact.plane_point, &contact.normal);
-            low.abs() > 2.0 * self.threshold
-        }
+    /// Whether a part whose lowest vertex is `low` above an episode's plane
+    /// has left it (see the module documentation).
+    fn left_plane(&self, low: Real) -> bool {
+        self.follow_surfaces && low.abs() > 2.0 * self.threshold
     }
 
     /// The part's distinct vertices, in its own frame.
@@ -243,21 +240,31 @@ impl OperatorState {
         });
 
         let contact = detector.touching(&q).and_then(|obstacle| {
-            let ongoing = previous
-                .and_then(|p| p.contact)
-                .filter(|c| !detector.left_plane(&q, c));
-            let (plane_point, normal, start_orientation, obstacle) = match ongoing {
-                Some(c) => (c.plane_point, c.normal, c.start_orientation, c.obstacle),
+            // The ongoing episode's plane, with the part's contact point on
+            // it, unless the part has left that plane.
+            let ongoing = previous.and_then(|p| p.contact).and_then(|c| {
+                let (point, low) = contact_point(&detector.vertices, &q, &c.plane_point, &c.normal);
+                (!detector.left_plane(low)).then_some((c, point))
+            });
+            let (plane_point, normal, start_orientation, obstacle, point) = match ongoing {
+                Some((c, point)) => (
+                    c.plane_point,
+                    c.normal,
+                    c.start_orientation,
+                    c.obstacle,
+                    point,
+                ),
                 None => {
                     let (p, n) = detector.first_contact(&q, obstacle)?;
-                    (p, n, q.rotation, obstacle)
+                    let point = detector.contact_point(&q, &p, &n);
+                    (p, n, q.rotation, obstacle, point)
                 }
             };
             Some(Contact {
                 plane_point,
                 normal,
                 tangent: tangent_of(&normal),
-                point: detector.contact_point(&q, &plane_point, &normal),
+                point,
                 force,
                 delta_p,
                 start_orientation,

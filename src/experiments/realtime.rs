@@ -29,7 +29,8 @@ use super::lockstep::{cpu_seconds, Operator, PlannerKind, RunResult};
 use super::scenarios::Row;
 
 const CONTROL_TIMEOUT: Duration = Duration::from_secs(2);
-/// How long the arm has to reach the daemon before the run is refused.
+/// How long the daemon may go without the arm's device states, at the
+/// start or during a run, before the run is an error.
 const LINK_WAIT: Duration = Duration::from_secs(5);
 /// How often the daemon's status is read while planning.
 const POLL: Duration = Duration::from_millis(10);
@@ -135,7 +136,20 @@ pub fn run(
     net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
         .context("starting the planner")?;
     let started = Instant::now();
-    while !daemon.status().solved && started.elapsed().as_secs_f64() < cap {
+    let mut heard = Instant::now();
+    loop {
+        let status = daemon.status();
+        if status.solved || started.elapsed().as_secs_f64() >= cap {
+            break;
+        }
+        // A run whose arm went quiet is an error, not an unsolved run.
+        if status.link == Link::Up {
+            heard = Instant::now();
+        } else if heard.elapsed() > LINK_WAIT {
+            let _ = link.stop();
+            let _ = daemon.join();
+            bail!("the daemon lost the arm's device states for {LINK_WAIT:?}");
+        }
         std::thread::sleep(POLL);
     }
     let report = link.stop();

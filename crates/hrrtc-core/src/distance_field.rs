@@ -458,6 +458,7 @@ impl<'a> Sampler<'a> {
         let mut inside = false;
         let mut in_box = None;
         let mut depth = Real::INFINITY;
+        let mut mesh_surface = Real::INFINITY;
         for o in obstacles {
             if let Some(c) = o.solid.shape.as_cuboid() {
                 let l = o.pose.inverse_transform_point(p);
@@ -480,6 +481,11 @@ impl<'a> Sampler<'a> {
                     depth = depth.min(d);
                 } else {
                     outside = outside.min(d);
+                    // A mesh covers box faces point by point only, so the
+                    // edge of its footprint on a face is found nowhere else:
+                    // its surface bounds the depth (from below the truth,
+                    // where that surface lies inside a box).
+                    mesh_surface = mesh_surface.min(d);
                 }
             } else if d < SKIN {
                 inside = true;
@@ -492,7 +498,9 @@ impl<'a> Sampler<'a> {
             return outside;
         }
         if let Some(fallback) = in_box {
-            depth = self.boundary.distance(self.world, p, depth);
+            depth = self
+                .boundary
+                .distance(self.world, p, depth.min(mesh_surface));
             if !depth.is_finite() {
                 depth = fallback;
             }

@@ -14,14 +14,15 @@
 //! obstacles count when the part collides with them.
 //!
 //! The sampling surface is the plane through the first contact of the episode,
-//! with the normal at that first contact (paper, section III); sliding onto a
-//! neighbouring face keeps the first face's plane. The paper keeps it until
-//! contact ends and leaves switching to successive surfaces to future work
-//! (its operator chose surfaces by hand). hrrtc switches when the part has
-//! left the plane: its lowest vertex more than twice the contact threshold
-//! above it (lifted off, touching something else) or below it (gone past
-//! the face's edge: into a tube through its entry face, say); the contact
-//! then starts afresh on what the part touches now. Without that, a part
+//! with the normal at that first contact (paper, section III). The paper
+//! keeps it until contact ends and leaves switching to successive surfaces
+//! to future work (its operator chose surfaces by hand). hrrtc keeps it
+//! while the part stays on that plane, sliding onto a neighbouring face
+//! included, and switches once the part has left it: its lowest vertex more
+//! than twice the contact threshold higher (lifted off, touching something
+//! else) or lower (gone past the face's edge: into a tube through its entry
+//! face, say) than when the episode began; the contact then starts afresh
+//! on what the part touches now. Without that, a part
 //! that entered a tube stays in contact with the tube's front face all the
 //! way through, and every contact sample is drawn on that face, outside the
 //! tube. [`ContactDetector::keeping_first_plane`] restores the paper's rule.
@@ -75,6 +76,10 @@ pub struct Contact {
     pub start_orientation: UnitQuaternion<Real>,
     /// The obstacle touched first.
     pub obstacle: usize,
+    /// The height of the part's lowest vertex above the plane when the
+    /// episode began (m): a part that reaches below its first contact's
+    /// plane from the start (a concave one) has not left it for that.
+    pub start_height: Real,
 }
 
 /// What the planner knows of the operator at one instant.
@@ -122,10 +127,10 @@ impl ContactDetector {
         self
     }
 
-    /// Whether a part whose lowest vertex is `low` above an episode's plane
-    /// has left it (see the module documentation).
-    fn left_plane(&self, low: Real) -> bool {
-        self.follow_surfaces && low.abs() > 2.0 * self.threshold
+    /// Whether a part whose lowest vertex is `low` above the plane of
+    /// `contact` has left it (see the module documentation).
+    fn left_plane(&self, contact: &Contact, low: Real) -> bool {
+        self.follow_surfaces && (low - contact.start_height).abs() > 2.0 * self.threshold
     }
 
     /// The part's distinct vertices, in its own frame.
@@ -244,22 +249,24 @@ impl OperatorState {
             // it, unless the part has left that plane.
             let ongoing = previous.and_then(|p| p.contact).and_then(|c| {
                 let (point, low) = contact_point(&detector.vertices, &q, &c.plane_point, &c.normal);
-                (!detector.left_plane(low)).then_some((c, point))
+                (!detector.left_plane(&c, low)).then_some((c, point))
             });
-            let (plane_point, normal, start_orientation, obstacle, point) = match ongoing {
-                Some((c, point)) => (
-                    c.plane_point,
-                    c.normal,
-                    c.start_orientation,
-                    c.obstacle,
-                    point,
-                ),
-                None => {
-                    let (p, n) = detector.first_contact(&q, obstacle)?;
-                    let point = detector.contact_point(&q, &p, &n);
-                    (p, n, q.rotation, obstacle, point)
-                }
-            };
+            let (plane_point, normal, start_orientation, obstacle, start_height, point) =
+                match ongoing {
+                    Some((c, point)) => (
+                        c.plane_point,
+                        c.normal,
+                        c.start_orientation,
+                        c.obstacle,
+                        c.start_height,
+                        point,
+                    ),
+                    None => {
+                        let (p, n) = detector.first_contact(&q, obstacle)?;
+                        let (point, low) = contact_point(&detector.vertices, &q, &p, &n);
+                        (p, n, q.rotation, obstacle, low, point)
+                    }
+                };
             Some(Contact {
                 plane_point,
                 normal,
@@ -269,6 +276,7 @@ impl OperatorState {
                 delta_p,
                 start_orientation,
                 obstacle,
+                start_height,
             })
         });
         Ok(OperatorState {

@@ -27,6 +27,9 @@ use crate::Real;
 
 /// How far off a face a point is taken to test what covers the face
 /// (metres): below any wall's thickness, above f32 rounding at metre scale.
+/// This and the tolerances below are set for scenes a few metres across, as
+/// hrrtc's are; a box crossing a face at a grazing angle θ is clipped off by
+/// about this much times cot θ.
 const FACE_NUDGE: Real = 1.0e-4;
 /// How far a point on an edge of a face's uncovered region is moved off the
 /// edge, in the face's plane, to test which side is uncovered (metres).
@@ -210,25 +213,39 @@ impl Face {
     }
 
     /// The vertices of the arrangement of edges that touch the uncovered
-    /// region.
+    /// region: every point where two edges meet (the rectangle's and the
+    /// covers' own corners among them), kept when a point just off it is
+    /// uncovered. The points tried lie around it and on the bisectors of the
+    /// two edges, so an uncovered wedge however sharp is found.
     fn find_corners(&self, obstacles: &[Obstacle]) -> Vec<Point2<Real>> {
-        let mut points: Vec<Point2<Real>> = self.edges.iter().map(|e| e.0).collect();
-        for (i, e) in self.edges.iter().enumerate() {
-            for f in &self.edges[i + 1..] {
-                if let Some(x) = crossing(e.0, e.1, f.0, f.1) {
-                    points.push(x);
-                }
-            }
-        }
         let around: Vec<Vector2<Real>> = (0..8)
             .map(|k| {
                 let t = k as Real * std::f32::consts::FRAC_PI_4;
-                Vector2::new(t.cos(), t.sin()) * EDGE_NUDGE
+                Vector2::new(t.cos(), t.sin())
             })
             .collect();
-        points.retain(|x| around.iter().any(|d| !self.covered(obstacles, &(x + d))));
-        points.dedup_by(|a, b| (*a - *b).norm() < COVER_TOLERANCE);
-        points
+        let mut corners: Vec<Point2<Real>> = Vec::new();
+        for (i, e) in self.edges.iter().enumerate() {
+            for f in &self.edges[i + 1..] {
+                let Some(x) = crossing(e.0, e.1, f.0, f.1) else {
+                    continue;
+                };
+                if corners.iter().any(|c| (c - x).norm() < COVER_TOLERANCE) {
+                    continue;
+                }
+                let (r, t) = ((e.1 - e.0).normalize(), (f.1 - f.0).normalize());
+                let bisectors = [r + t, r - t, -r + t, -r - t];
+                let exposed = around
+                    .iter()
+                    .chain(bisectors.iter())
+                    .filter_map(|d| d.try_normalize(1.0e-6))
+                    .any(|d| !self.covered(obstacles, &(x + d * EDGE_NUDGE)));
+                if exposed {
+                    corners.push(x);
+                }
+            }
+        }
+        corners
     }
 
     /// Whether the face point `y` is off the face or under another solid.
@@ -368,7 +385,9 @@ fn crossing(
     }
     let t = cross(&(c - a), &s) / denom;
     let u = cross(&(c - a), &r) / denom;
-    ((0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u)).then(|| a + r * t)
+    // Edges that share an end meet there, whatever f32 makes of t and u.
+    let on = |v: Real| (-1.0e-5..=1.0 + 1.0e-5).contains(&v);
+    (on(t) && on(u)).then(|| a + r * t.clamp(0.0, 1.0))
 }
 
 #[cfg(test)]

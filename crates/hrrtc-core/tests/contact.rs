@@ -33,6 +33,7 @@ fn flat_contact(force: Vector3<Real>, delta_p: Vector3<Real>) -> Contact {
         delta_p,
         start_orientation: UnitQuaternion::identity(),
         obstacle: 0,
+        start_height: 0.0,
     }
 }
 

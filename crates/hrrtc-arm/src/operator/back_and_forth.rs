@@ -3,6 +3,7 @@
 //! then forth again, as the paper's operators kept moving the part until
 //! the planner had a solution. Each leg has its own tremor and errors.
 
+use hrrtc_core::rng::Rng;
 use hrrtc_core::{Config, Real};
 
 use super::{Observation, Operator, RouteOperator, RouteParams};
@@ -12,7 +13,9 @@ pub struct BackAndForth {
     route: Vec<Config>,
     radius: Real,
     params: RouteParams,
-    seed: u64,
+    /// The return legs' seeds: a stream of their own, so that leg 2 of one
+    /// run does not replay leg 1 of the run with the next seed.
+    leg_seeds: Rng,
     legs_done: u64,
     leg: RouteOperator,
 }
@@ -25,7 +28,7 @@ impl BackAndForth {
             route,
             radius,
             params,
-            seed,
+            leg_seeds: Rng::new(seed ^ 0x4C45_4753),
             legs_done: 0,
             leg,
         }
@@ -46,7 +49,7 @@ impl Operator for BackAndForth {
                 self.route.clone(),
                 self.radius,
                 self.params,
-                self.seed.wrapping_add(self.legs_done),
+                self.leg_seeds.next_u64(),
             );
         }
         self.leg.act(seen)

@@ -70,8 +70,8 @@ impl Default for RouteParams {
     }
 }
 
-/// A surface the operator leans on: its normal (device frame) and when it
-/// was last felt.
+/// A surface the operator leans on: its normal (device frame) and when the
+/// lean was last renewed.
 #[derive(Clone, Copy, Debug)]
 struct Touch {
     normal: Vector3<Real>,
@@ -282,9 +282,14 @@ impl Operator for RouteOperator {
         // contact (a 6D mouse never teaches them that).
         self.feels_forces |= felt.norm() > p.touch_threshold;
         let pressed = felt.norm() > threshold;
-        let leaning_now = self
+        // A lean not renewed within `touch_memory` is over for good.
+        if self
             .touch
-            .is_some_and(|t| seen.time - t.time <= p.touch_memory);
+            .is_some_and(|t| seen.time - t.time > p.touch_memory)
+        {
+            self.touch = None;
+        }
+        let leaning_now = self.touch.is_some();
         let touch_at = |normal: Vector3<Real>| Touch {
             normal,
             time: seen.time,
@@ -295,16 +300,16 @@ impl Operator for RouteOperator {
             // pressed against; a force felt with the part seen free is drag
             // or inertia, not a surface.
             Some(n) if pressed && n.dot(&felt) > 0.0 => self.touch = Some(touch_at(n)),
-            // Seen on a face and felt nowhere: one who expects to feel it
-            // presses to find it.
+            // Seen on a face and leaning on none: one who expects to feel
+            // it presses to find it.
             Some(n) if self.feels_forces && !leaning_now => self.touch = Some(touch_at(n)),
             None if pressed => {
                 // The part is seen to have left the surface, and the force
-                // in the hand, felt late, says it is still there: the lean
-                // goes on but where the surface was, so the hand stops a
-                // push's spring travel past it instead of chasing it into
-                // the void.
-                if let Some(t) = &mut self.touch {
+                // in the hand, felt late and still against that surface,
+                // says it is there: the lean goes on but where the surface
+                // was, so the hand stops a push's spring travel past it
+                // instead of chasing it into the void.
+                if let Some(t) = self.touch.as_mut().filter(|t| t.normal.dot(&felt) > 0.0) {
                     t.time = seen.time;
                 }
             }

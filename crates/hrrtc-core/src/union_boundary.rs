@@ -469,6 +469,44 @@ mod tests {
     }
 
     #[test]
+    fn a_sharp_uncovered_wedge_is_found_at_its_apex() {
+        use crate::collision::{Obstacle, Solid};
+        // The top face of a slab (z = 0) covered by two turned boxes except
+        // for a 20° wedge from the origin between 12.5° and 32.5°, which no
+        // one of eight directions 45° apart looks into.
+        let deg = |d: Real| d.to_radians();
+        let placed = |solid: Solid, pose: Isometry3<Real>, name: &str| Obstacle {
+            name: name.into(),
+            aabb: solid.shape.compute_aabb(&pose),
+            solid,
+            pose,
+        };
+        let turned = |angle: Real, side: Real| {
+            let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg(angle));
+            Isometry3::from_parts((r * Vector3::new(0.0, 0.5 * side, 0.05)).into(), r)
+        };
+        let world = CollisionWorld::new(
+            Solid::cuboid([0.1, 0.1, 0.1]),
+            vec![
+                placed(
+                    Solid::cuboid([0.2, 0.2, 0.1]),
+                    Isometry3::translation(0.0, 0.0, -0.05),
+                    "slab",
+                ),
+                placed(Solid::cuboid([2.0, 1.0, 0.1]), turned(32.5, 1.0), "left"),
+                placed(Solid::cuboid([2.0, 1.0, 0.1]), turned(12.5, -1.0), "right"),
+            ],
+        );
+        let b = UnionBoundary::new(&world);
+        // 1 mm under the face, 1 cm behind the apex: the apex is the
+        // nearest way out.
+        let p = Point3::new(-0.01, 0.0, -0.001);
+        let want = (0.01f32 * 0.01 + 0.001 * 0.001).sqrt();
+        let got = b.distance(&world, &p, Real::INFINITY);
+        assert!((got - want).abs() < 1.0e-5, "{got} vs {want}");
+    }
+
+    #[test]
     fn clipping_keeps_the_overlap() {
         let square = vec![
             Point3::new(-1.0, -1.0, 0.0),

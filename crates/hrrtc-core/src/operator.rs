@@ -148,16 +148,6 @@ impl ContactDetector {
         self.near.first_collision(q)
     }
 
-    /// The contact point of the part at `q` on the plane (see [`contact_point`]).
-    pub fn contact_point(
-        &self,
-        q: &Config,
-        plane_point: &Point3<Real>,
-        normal: &Unit<Vector3<Real>>,
-    ) -> Point3<Real> {
-        contact_point(&self.vertices, q, plane_point, normal).0
-    }
-
     /// The first contact of an episode: the closest point on the touched
     /// obstacle and its normal, from parry3d's exact contact query (once per
     /// episode, so its cost does not matter).

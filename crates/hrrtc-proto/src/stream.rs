@@ -90,6 +90,24 @@ pub struct DeviceState {
     pub delta_p: Vec3,
 }
 
+impl DeviceState {
+    /// The part held still at `pose` in the scene frame, the handle on it,
+    /// no force and no contact: what a device at rest sends.
+    pub fn resting(seq: u64, t: f64, pose: Pose) -> DeviceState {
+        DeviceState {
+            frame_id: "scene".into(),
+            seq,
+            t,
+            pose,
+            handle: pose,
+            force: [0.0; 3],
+            torque: [0.0; 3],
+            contact: None,
+            delta_p: [0.0; 3],
+        }
+    }
+}
+
 /// A contact of the part with an obstacle.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Contact {

@@ -103,17 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let pose = pose_from_config(&scene.start);
     let mut seq = 0u64;
     let send = |seq: &mut u64| -> anyhow::Result<()> {
-        let state = DeviceState {
-            frame_id: "scene".into(),
-            seq: *seq,
-            t: epoch.elapsed().as_secs_f64(),
-            pose,
-            handle: pose,
-            force: [0.0; 3],
-            torque: [0.0; 3],
-            contact: None,
-            delta_p: [0.0; 3],
-        };
+        let state = DeviceState::resting(*seq, epoch.elapsed().as_secs_f64(), pose);
         let [topic, payload] = encode_stream(&state)?;
         device.send(topic, zmq::SNDMORE)?;
         device.send(payload, 0)?;

@@ -94,12 +94,21 @@ fn exit_code(child: &mut std::process::Child) -> Option<i32> {
     code
 }
 
-#[test]
-fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
-    let dir = common::scratch("sigterm");
+/// The binary planning on `scene` from the start, writing its path and
+/// summary into a scratch directory of its own.
+fn spawn_planning(
+    name: &str,
+    scene: &str,
+) -> (
+    std::process::Child,
+    String,
+    std::path::PathBuf,
+    std::path::PathBuf,
+) {
+    let dir = common::scratch(name);
     let (path, summary) = (dir.join("path.json"), dir.join("summary.json"));
-    let scene = common::scene("wall_hole");
-    let (mut child, endpoint) = spawn(&[
+    let scene = common::scene(scene);
+    let (child, endpoint) = spawn(&[
         "--scene",
         scene.to_str().unwrap(),
         "--start",
@@ -108,6 +117,12 @@ fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
         "--summary-out",
         summary.to_str().unwrap(),
     ]);
+    (child, endpoint, path, summary)
+}
+
+#[test]
+fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
+    let (mut child, endpoint, path, summary) = spawn_planning("sigterm", "wall_hole");
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &endpoint);
     assert!(wait_until(LONG, || control.status().solved));
@@ -119,18 +134,7 @@ fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
 
 #[test]
 fn sigint_before_a_solution_writes_the_summary_and_no_path() {
-    let dir = common::scratch("sigint");
-    let (path, summary) = (dir.join("path.json"), dir.join("summary.json"));
-    let scene = common::scene("narrow_tunnels");
-    let (mut child, endpoint) = spawn(&[
-        "--scene",
-        scene.to_str().unwrap(),
-        "--start",
-        "--path-out",
-        path.to_str().unwrap(),
-        "--summary-out",
-        summary.to_str().unwrap(),
-    ]);
+    let (mut child, endpoint, path, summary) = spawn_planning("sigint", "narrow_tunnels");
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &endpoint);
     assert!(wait_until(LONG, || control.status().iterations > 0));

@@ -299,7 +299,7 @@ impl Operator for RouteOperator {
             // A person leans on the face they see the part on and feel it
             // pressed against; a force felt with the part seen free is drag
             // or inertia, not a surface.
-            Some(n) if pressed && n.dot(&felt) > 0.0 => self.touch = Some(touch_at(n)),
+            Some(n) if pressed && seen_on => self.touch = Some(touch_at(n)),
             // Seen on a face and leaning on none: one who expects to feel
             // it presses to find it.
             Some(n) if self.feels_forces && !leaning_now => self.touch = Some(touch_at(n)),

@@ -82,18 +82,11 @@ pub fn port(endpoint: &str) -> u16 {
 
 /// A device state of the part at `position`, upright.
 pub fn device_state(seq: u64, position: [f64; 3]) -> DeviceState {
-    let pose = Pose::new(position, [0.0, 0.0, 0.0, 1.0]);
-    DeviceState {
-        frame_id: "scene".into(),
+    DeviceState::resting(
         seq,
-        t: seq as f64 * 0.004,
-        pose,
-        handle: pose,
-        force: [0.0; 3],
-        torque: [0.0; 3],
-        contact: None,
-        delta_p: [0.0; 3],
-    }
+        seq as f64 * 0.004,
+        Pose::new(position, [0.0, 0.0, 0.0, 1.0]),
+    )
 }
 
 /// A control client: a REQ socket that is replaced after a timeout (the

@@ -37,13 +37,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    hrrtc_link::logging::init("warn");
     // Usage errors exit 1 like every other error: 2 means "not solved".
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

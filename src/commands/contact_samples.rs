@@ -11,6 +11,7 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context};
 use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
+use hrrtc_core::haptic_sampling::{haptic_ellipse, EllipseParams};
 use hrrtc_core::na::{Translation3, Vector3};
 use hrrtc_core::operator::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
@@ -124,7 +125,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         &scene.part_mesh.vertices,
         DEFAULT_CONTACT_THRESHOLD,
     );
-    let state = OperatorState::update(None, &DeviceReading { pose, force }, &detector)
+    let sampling = EllipseParams::default();
+    let state = OperatorState::update(None, &DeviceReading { pose, force }, &detector, &sampling)
         .map_err(|e| anyhow::anyhow!("--pose: {e}"))?;
     let Some(mut contact) = state.contact else {
         bail!(
@@ -140,12 +142,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Shooter::Irrtc => ShooterKind::Irrtc,
     };
     let params = ShooterParams::default();
-    let mut shooter = ContactShooter::new(kind, params, &validator);
-    let ellipse = (kind == ShooterKind::Hrrtc).then(|| shooter.ellipse(&contact));
+    let shooter = ContactShooter::new(kind, params, &validator);
+    // The ellipse of this contact with the given motion, as the operator
+    // state would carry it.
+    let drawn_in = haptic_ellipse(&contact, &sampling, 0.0);
+    let ellipse = (kind == ShooterKind::Hrrtc).then_some(drawn_in);
     let mut rng = Rng::new(args.seed);
     let (mut accepted, mut rejected) = (Vec::new(), 0);
     for _ in 0..args.n {
-        let shot = shooter.shoot(&contact, &pose, &validator, &mut rng);
+        let shot = shooter.shoot(&contact, &drawn_in, &pose, &validator, &mut rng);
         match shot.outcome {
             Ok(q) => accepted.push(Accepted {
                 pose: PoseJson::from(&q),

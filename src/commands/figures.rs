@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
-use hrrtc_core::haptic_sampling::Ellipse;
+use hrrtc_core::haptic_sampling::{haptic_ellipse, Ellipse, EllipseParams};
 use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
 use hrrtc_core::operator::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
@@ -221,6 +221,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     force: p.force,
                 },
                 &detector,
+                &EllipseParams::default(),
             )
             .map_err(|e| anyhow::anyhow!("{e}"))?;
             let contact = state
@@ -229,11 +230,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 .context("the figure cube must touch the wall")?;
             contact.delta_p = p.motion;
             let contact = *contact;
-            let mut shooter =
-                ContactShooter::new(fig.shooter, ShooterParams::default(), &validator);
+            let e = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
+            let shooter = ContactShooter::new(fig.shooter, ShooterParams::default(), &validator);
             let (mut ok, mut bad) = (vec![], vec![]);
             for _ in 0..args.n {
-                let shot = shooter.shoot(&contact, &pose, &validator, &mut rng);
+                let shot = shooter.shoot(&contact, &e, &pose, &validator, &mut rng);
                 let xy = (shot.point.y as f64, shot.point.z as f64);
                 if shot.outcome.is_ok() {
                     ok.push(xy)
@@ -242,7 +243,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 }
             }
             plot.points(&bad, "#bbbbbb", 1.6, None);
-            let e = shooter.ellipse(&contact);
             let label = if fig.shooter == ShooterKind::Hrrtc {
                 format!(
                     "{}: {} accepted, area {:.4} m², {:.3} × {:.3} m",

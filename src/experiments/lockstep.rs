@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use hrrtc_arm::operator::{BackAndForth, RouteParams};
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
+use hrrtc_core::haptic_sampling::EllipseParams;
 use hrrtc_core::operator::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
@@ -157,6 +158,8 @@ struct Device {
     arm: VirtualArm,
     operator: BackAndForth,
     detector: ContactDetector,
+    /// HapticSampling's parameters, for the ellipse the operator state carries.
+    sampling: EllipseParams,
     state: Option<OperatorState>,
     in_contact: u64,
 }
@@ -190,6 +193,10 @@ impl Device {
                     d
                 }
             },
+            sampling: match &cfg.planner {
+                PlannerKind::Interactive(s) => s.ellipse,
+                _ => EllipseParams::default(),
+            },
             state: None,
             in_contact: 0,
         })
@@ -204,7 +211,12 @@ impl Device {
             force: d.force,
         };
         // A reading the operator state refuses keeps the previous state.
-        if let Ok(s) = OperatorState::update(self.state.as_ref(), &reading, &self.detector) {
+        if let Ok(s) = OperatorState::update(
+            self.state.as_ref(),
+            &reading,
+            &self.detector,
+            &self.sampling,
+        ) {
             self.state = Some(s);
         }
         self.state

@@ -44,17 +44,17 @@ pub fn unsupported(row: &Row) -> Option<&'static str> {
         return Some("no operator");
     }
     // The daemon takes the ellipse's gain and area limits, nothing else.
-    let e = &s.shooter_params.ellipse;
-    let expressible = ShooterParams {
-        ellipse: EllipseParams {
-            gain: e.gain,
-            min_area: e.min_area,
-            max_area: e.max_area,
-            ..EllipseParams::default()
-        },
-        ..ShooterParams::default()
+    let e = &s.ellipse;
+    let expressible = EllipseParams {
+        gain: e.gain,
+        min_area: e.min_area,
+        max_area: e.max_area,
+        ..EllipseParams::default()
     };
-    if s.shooter_params != expressible || s.device_min_motion.is_some() {
+    if s.shooter_params != ShooterParams::default()
+        || s.ellipse != expressible
+        || s.device_min_motion.is_some()
+    {
         return Some("an ablation setting the daemon does not take");
     }
     if row.keep_first_plane {
@@ -79,7 +79,7 @@ pub fn run(
     let PlannerKind::Interactive(settings) = &row.planner else {
         unreachable!("checked by unsupported")
     };
-    let e = &settings.shooter_params.ellipse;
+    let e = &settings.ellipse;
     let params = PlannerParams {
         alpha: settings.alpha,
         shooter: match settings.shooter {

@@ -12,15 +12,7 @@ use super::lockstep::RunResult;
 use super::scenarios::Row;
 use crate::svg::Plot;
 
-/// Quartiles by linear interpolation between order statistics.
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-}
+pub use hrrtc_core::stats::quantile;
 
 #[derive(Clone, Debug)]
 pub struct Spread {

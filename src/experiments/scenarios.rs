@@ -49,11 +49,17 @@ fn paper(time_s: f64, nodes: u64, edges: u64) -> Option<Paper> {
     })
 }
 
-fn interactive(alpha: f64, shooter: ShooterKind, shooter_params: ShooterParams) -> PlannerKind {
+fn interactive(
+    alpha: f64,
+    shooter: ShooterKind,
+    shooter_params: ShooterParams,
+    ellipse: EllipseParams,
+) -> PlannerKind {
     PlannerKind::Interactive(InteractiveSettings {
         alpha,
         shooter,
         shooter_params,
+        ellipse,
         device_min_motion: None,
     })
 }
@@ -63,7 +69,12 @@ fn hrrtc(scene: &'static str, alpha: f64, p: Option<Paper>) -> Row {
         label: "H-RRT-C".into(),
         scene,
         alpha,
-        planner: interactive(alpha, ShooterKind::Hrrtc, ShooterParams::default()),
+        planner: interactive(
+            alpha,
+            ShooterKind::Hrrtc,
+            ShooterParams::default(),
+            EllipseParams::default(),
+        ),
         operator: Operator::Haptic,
         keep_first_plane: false,
         paper: p,
@@ -122,7 +133,12 @@ pub fn rows(table: Table) -> Vec<Row> {
                 label: "I-RRT-C (6D mouse)".into(),
                 scene: "crossing_planes",
                 alpha: 0.0,
-                planner: interactive(0.0, ShooterKind::Irrtc, ShooterParams::default()),
+                planner: interactive(
+                    0.0,
+                    ShooterKind::Irrtc,
+                    ShooterParams::default(),
+                    EllipseParams::default(),
+                ),
                 operator: Operator::Mouse,
                 keep_first_plane: false,
                 paper: paper(25.0, 961, 1920),
@@ -131,7 +147,12 @@ pub fn rows(table: Table) -> Vec<Row> {
                 label: "Haptic I-RRT-C".into(),
                 scene: "crossing_planes",
                 alpha: 0.0,
-                planner: interactive(0.0, ShooterKind::Irrtc, ShooterParams::default()),
+                planner: interactive(
+                    0.0,
+                    ShooterKind::Irrtc,
+                    ShooterParams::default(),
+                    EllipseParams::default(),
+                ),
                 operator: Operator::Haptic,
                 keep_first_plane: false,
                 paper: paper(17.0, 1105, 2202),
@@ -165,16 +186,16 @@ pub fn rows(table: Table) -> Vec<Row> {
                     alpha,
                     ShooterKind::Hrrtc,
                     ShooterParams {
-                        ellipse: e,
                         fixed_orientation: fixed,
                         ..base
                     },
+                    e,
                 ),
                 operator: Operator::Haptic,
                 keep_first_plane: false,
                 paper: None,
             };
-            let e = base.ellipse;
+            let e = EllipseParams::default();
             vec![
                 with("H-RRT-C (all terms)", e, false),
                 with(
@@ -206,7 +227,7 @@ pub fn rows(table: Table) -> Vec<Row> {
                     label: "Haptic I-RRT-C".into(),
                     scene: "crossing_planes",
                     alpha,
-                    planner: interactive(alpha, ShooterKind::Irrtc, base),
+                    planner: interactive(alpha, ShooterKind::Irrtc, base, EllipseParams::default()),
                     operator: Operator::Haptic,
                     keep_first_plane: false,
                     paper: None,

@@ -15,7 +15,7 @@ use crate::arm::{ArmWorld, VirtualArm};
 use crate::operator::{Operator, RouteOperator, RouteParams, StillOperator};
 use crate::params::{ArmParams, ParamError};
 use crate::servo::{Discard, ServoConfig, ServoLoop, ServoReport};
-use crate::stats::Summary;
+use hrrtc_core::stats::Summary;
 
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {

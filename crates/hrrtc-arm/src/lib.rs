@@ -15,7 +15,7 @@
 //!   carries them.
 //! - [`operator`]: simulated operators (route, replay, still);
 //!   [`record`]: the trajectory file format.
-//! - [`bench`]: the measurements behind docs/BENCHMARKS.md; [`stats`].
+//! - [`bench`]: the measurements behind docs/BENCHMARKS.md.
 //!
 //! Contacts come from the core's distance field probed by the part's point
 //! shell ([`hrrtc_core::distance_field`]), the voxmap-pointshell approach.
@@ -31,7 +31,6 @@ pub mod proxy;
 pub mod record;
 pub mod servo;
 pub mod state;
-pub mod stats;
 pub mod wire;
 
 pub use arm::{ArmWorld, VirtualArm};

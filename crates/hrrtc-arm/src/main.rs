@@ -11,12 +11,13 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use clap::{Parser, ValueEnum};
 use hrrtc_arm::bench::{bench_loop, bench_scene};
-use hrrtc_arm::net::{self, NetArm, NetConfig, NetError};
+use hrrtc_arm::net::{self, NetArm, NetConfig};
 use hrrtc_arm::operator::{Operator, ReplayOperator, RouteOperator, RouteParams, StillOperator};
 use hrrtc_arm::record::Trajectory;
 use hrrtc_arm::servo::{ChannelSink, ServoConfig, ServoLoop};
 use hrrtc_arm::{ArmParams, ArmWorld, DeviceState, VirtualArm};
 use hrrtc_core::scene::Scene;
+use hrrtc_link::LinkError;
 use tracing::info;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -91,12 +92,7 @@ struct Args {
 }
 
 fn main() -> Result<()> {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    hrrtc_link::logging::init("info");
     let args = Args::parse();
     if let Some(scenes) = &args.bench {
         return bench(&args, scenes);
@@ -140,7 +136,7 @@ fn connected(args: &Args, host: &str) -> Result<()> {
             info.scene.as_deref().unwrap_or("(none)")
         ),
         // The daemon may start later: the sockets connect when it does.
-        Err(e @ NetError::NoReply { .. }) => tracing::warn!("{e}; publishing anyway"),
+        Err(e @ LinkError::NoReply { .. }) => tracing::warn!("{e}; publishing anyway"),
         Err(e) => return Err(e.into()),
     }
 

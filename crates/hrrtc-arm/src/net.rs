@@ -25,7 +25,6 @@
 //! Nothing that arrives on a socket can panic these threads: every refused
 //! frame is counted and logged at most once a second.
 
-use std::fmt::Display;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
@@ -34,18 +33,17 @@ use std::time::{Duration, Instant};
 
 use hrrtc_core::na::Vector3;
 use hrrtc_core::Real;
-use hrrtc_proto::{
-    decode, decode_stream, encode, encode_stream, Command, ErrorCode, Feedback, HelloInfo, Mode,
-    Reply, Request, Response, Topic, MAX_FRAME_BYTES, PROTOCOL_VERSION,
-};
+use hrrtc_link::socket::{self, send_frames, SocketOptions};
+use hrrtc_link::{DropLog, LinkError};
+use hrrtc_proto::{decode_stream, encode_stream, Feedback, Mode, Topic};
 
 use crate::arm::VirtualArm;
 use crate::operator::Operator;
 use crate::proxy::Wrench;
 use crate::servo::{GuidanceCell, ServoConfig, ServoLoop, ServoReport, StateSink};
 use crate::state::DeviceState;
-use crate::stats::Summary;
 use crate::wire;
+use hrrtc_core::stats::Summary;
 
 /// Where the daemon is and how the arm talks to it.
 #[derive(Clone, Debug)]
@@ -133,26 +131,10 @@ pub fn tcp_endpoint(host: &str, port: u16) -> String {
 pub enum NetError {
     #[error("device rate {rate} Hz: must lie in (0, {max}] Hz, the servo rate")]
     Rate { rate: f64, max: f64 },
-    #[error("{what} {endpoint}: {source}")]
-    Socket {
-        what: &'static str,
-        endpoint: String,
-        source: zmq::Error,
-    },
+    #[error(transparent)]
+    Link(#[from] LinkError),
     #[error("cannot start a thread: {0}")]
     Thread(#[from] std::io::Error),
-    #[error("no reply from {endpoint} within {timeout:?}")]
-    NoReply { endpoint: String, timeout: Duration },
-    #[error("the daemon speaks protocol {theirs}, this arm {PROTOCOL_VERSION}: {message}")]
-    Version { theirs: String, message: String },
-    #[error("the daemon refused {cmd}: {code}: {message}")]
-    Refused {
-        cmd: &'static str,
-        code: String,
-        message: String,
-    },
-    #[error("unreadable reply from {endpoint}: {reason}")]
-    BadReply { endpoint: String, reason: String },
 }
 
 /// What the link has done so far.
@@ -284,11 +266,20 @@ impl NetArm {
         let rate_hz = 1.0 / (servo.publish_every as f64 * period);
 
         let ctx = zmq::Context::new();
-        let publish = client_socket(&ctx, zmq::PUB, &net.device)?;
-        let feedback = client_socket(&ctx, zmq::SUB, &net.feedback)?;
+        // Queue only on live connections: a restarted daemon gets fresh
+        // states, not what piled up while it was away.
+        let publish_options = SocketOptions {
+            immediate: true,
+            ..SocketOptions::client()
+        };
+        let publish = socket::connect(&ctx, zmq::PUB, &net.device, &publish_options)?;
+        let feedback = socket::connect(&ctx, zmq::SUB, &net.feedback, &SocketOptions::client())?;
         feedback
             .set_subscribe(Topic::Feedback.as_bytes())
-            .map_err(socket_error("subscribe on", &net.feedback))?;
+            .map_err(hrrtc_link::socket_error(
+                "cannot subscribe on",
+                &net.feedback,
+            ))?;
 
         let stop = Arc::new(AtomicBool::new(false));
         let counters = Arc::new(Counters::default());
@@ -441,56 +432,8 @@ impl Drop for NetArm {
 
 /// How long a blocking wait lasts before a thread checks its stop flag.
 const TICK: Duration = Duration::from_millis(20);
-/// ZMTP heartbeats: a daemon that vanished without closing the connection
-/// is noticed after the timeout, and libzmq reconnects.
-const HEARTBEAT_INTERVAL: Duration = Duration::from_secs(1);
-const HEARTBEAT_TIMEOUT: Duration = Duration::from_secs(3);
-const RECONNECT_INTERVAL: Duration = Duration::from_millis(100);
-/// Messages a socket queues: 100 ms of states at 1 kHz; a SUB that falls
-/// behind drops old feedback instead of queueing it (PROTOCOL.md, 1).
-const QUEUE_MESSAGES: i32 = 100;
 /// The most feedback messages read in one drain before the newest is used.
 const MAX_DRAIN: usize = 1024;
-
-fn socket_error<'a>(what: &'static str, endpoint: &'a str) -> impl Fn(zmq::Error) -> NetError + 'a {
-    move |source| NetError::Socket {
-        what,
-        endpoint: endpoint.to_string(),
-        source,
-    }
-}
-
-fn millis(d: Duration) -> i32 {
-    i32::try_from(d.as_millis()).unwrap_or(i32::MAX)
-}
-
-/// A connecting socket with the options of PROTOCOL.md section 1.
-fn client_socket(
-    ctx: &zmq::Context,
-    kind: zmq::SocketType,
-    endpoint: &str,
-) -> Result<zmq::Socket, NetError> {
-    let err = socket_error("cannot connect to", endpoint);
-    let s = ctx.socket(kind).map_err(&err)?;
-    s.set_linger(0).map_err(&err)?;
-    // A daemon cannot make the arm allocate more than a frame's worth.
-    s.set_maxmsgsize(2 * MAX_FRAME_BYTES as i64).map_err(&err)?;
-    s.set_sndhwm(QUEUE_MESSAGES).map_err(&err)?;
-    s.set_rcvhwm(QUEUE_MESSAGES).map_err(&err)?;
-    s.set_reconnect_ivl(millis(RECONNECT_INTERVAL))
-        .map_err(&err)?;
-    s.set_heartbeat_ivl(millis(HEARTBEAT_INTERVAL))
-        .map_err(&err)?;
-    s.set_heartbeat_timeout(millis(HEARTBEAT_TIMEOUT))
-        .map_err(&err)?;
-    if kind == zmq::PUB {
-        // Queue only on live connections: a restarted daemon gets fresh
-        // states, not what piled up while it was away.
-        s.set_immediate(true).map_err(&err)?;
-    }
-    s.connect(endpoint).map_err(&err)?;
-    Ok(s)
-}
 
 fn run_publisher(
     socket: zmq::Socket,
@@ -498,7 +441,7 @@ fn run_publisher(
     counters: Arc<Counters>,
     stop: Arc<AtomicBool>,
 ) {
-    let mut log = RateLimited::new("device");
+    let mut log = DropLog::new("device");
     let mut previous: Option<Vector3<Real>> = None;
     loop {
         let sample = match rx.recv_timeout(TICK) {
@@ -513,14 +456,14 @@ fn run_publisher(
             Ok(f) => f,
             Err(e) => {
                 counters.invalid.fetch_add(1, Ordering::Relaxed);
-                log.warn(&e);
+                log.refused(&e);
                 continue;
             }
         };
-        match socket.send_multipart(frames, zmq::DONTWAIT) {
+        match send_frames(&socket, &frames) {
             Ok(()) => counters.sent.fetch_add(1, Ordering::Relaxed),
             Err(e) => {
-                log.warn(&format_args!("send failed: {e}"));
+                log.refused(&format_args!("send failed: {e}"));
                 counters.dropped_send.fetch_add(1, Ordering::Relaxed)
             }
         };
@@ -539,12 +482,11 @@ struct FeedbackReader {
 
 impl FeedbackReader {
     fn run(self) {
-        let mut log = RateLimited::new("feedback");
+        let mut log = DropLog::new("feedback");
         let mut guiding = false;
         let mut last: Option<Instant> = None;
         while !self.stop.load(Ordering::Relaxed) {
-            let readable =
-                matches!(self.socket.poll(zmq::POLLIN, millis(TICK) as i64), Ok(n) if n > 0);
+            let readable = socket::readable(&self.socket, TICK);
             let newest = if readable { self.drain(&mut log) } else { None };
             let now = Instant::now();
             let mut view = self.view.lock().unwrap_or_else(|e| e.into_inner());
@@ -571,18 +513,26 @@ impl FeedbackReader {
     }
 
     /// Reads every waiting message; the newest valid feedback.
-    fn drain(&self, log: &mut RateLimited) -> Option<Feedback> {
+    fn drain(&self, log: &mut DropLog) -> Option<Feedback> {
         let mut newest = None;
         for _ in 0..MAX_DRAIN {
-            let frames = match recv(&self.socket) {
-                Ok(Some(f)) => f,
+            let received = match socket::recv(&self.socket, 2) {
+                Ok(Some(r)) => r,
                 Ok(None) => break,
                 Err(e) => {
-                    log.warn(&format_args!("receive failed: {e}"));
+                    log.refused(&format_args!("receive failed: {e}"));
                     break;
                 }
             };
-            match decode_stream::<Feedback, _>(&frames) {
+            let decoded = if received.complete() {
+                decode_stream::<Feedback, _>(&received.frames)
+            } else {
+                Err(hrrtc_proto::DecodeError::Undecodable {
+                    kind: "multipart message",
+                    reason: format!("{} frames, expected 2 (topic, payload)", received.parts),
+                })
+            };
+            match decoded {
                 Ok(fb) => {
                     self.counters.feedback.fetch_add(1, Ordering::Relaxed);
                     newest = Some(fb);
@@ -591,7 +541,7 @@ impl FeedbackReader {
                     self.counters
                         .feedback_refused
                         .fetch_add(1, Ordering::Relaxed);
-                    log.warn(&e);
+                    log.refused(&e);
                 }
             }
         }
@@ -599,132 +549,9 @@ impl FeedbackReader {
     }
 }
 
-/// The most frames kept of one message; stream messages have two, and a
-/// longer one is read to its end (so the next starts cleanly) and refused.
-const MAX_PARTS: usize = 4;
-
-/// One whole message without blocking; `Ok(None)` when none is waiting.
-fn recv(s: &zmq::Socket) -> Result<Option<Vec<Vec<u8>>>, zmq::Error> {
-    let mut frames = Vec::with_capacity(2);
-    let mut parts = 0usize;
-    loop {
-        let flags = if parts == 0 { zmq::DONTWAIT } else { 0 };
-        let msg = match s.recv_msg(flags) {
-            Ok(m) => m,
-            Err(zmq::Error::EAGAIN) if parts == 0 => return Ok(None),
-            Err(e) => return Err(e),
-        };
-        parts += 1;
-        if frames.len() < MAX_PARTS {
-            frames.push(msg.to_vec());
-        } else if frames.len() == MAX_PARTS {
-            // Too many parts: make sure the decoder refuses it.
-            frames.push(Vec::new());
-        }
-        if !msg.get_more() {
-            return Ok(Some(frames));
-        }
-    }
-}
-
 /// Says `hello` on the daemon's control endpoint: checks that it speaks this
 /// protocol version, and returns its name and loaded scene.
-pub fn hello(control: &str, client: &str, timeout: Duration) -> Result<HelloInfo, NetError> {
-    let hello = Command::Hello {
-        client: client.into(),
-    };
-    match request(control, hello, timeout) {
-        Ok(Response::Hello(info)) if info.protocol == PROTOCOL_VERSION => Ok(info),
-        Ok(Response::Hello(info)) => Err(NetError::Version {
-            theirs: info.protocol.to_string(),
-            message: format!("{} answered hello", info.server),
-        }),
-        Ok(other) => Err(NetError::BadReply {
-            endpoint: control.into(),
-            reason: format!("hello answered as {}", other.command()),
-        }),
-        Err(e) => Err(e),
-    }
-}
-
-/// Sends one control request on a fresh REQ socket and waits up to
-/// `timeout` for the reply (a lost reply costs only that socket, as the
-/// protocol's lazy pirate pattern asks). An error reply is an error.
-pub fn request(control: &str, command: Command, timeout: Duration) -> Result<Response, NetError> {
-    let cmd = command.name();
-    let bad = |reason: String| NetError::BadReply {
-        endpoint: control.into(),
-        reason,
-    };
-    let ctx = zmq::Context::new();
-    let err = socket_error("cannot connect to", control);
-    let s = ctx.socket(zmq::REQ).map_err(&err)?;
-    s.set_linger(0).map_err(&err)?;
-    s.set_maxmsgsize(2 * MAX_FRAME_BYTES as i64).map_err(&err)?;
-    s.connect(control).map_err(&err)?;
-    let bytes = encode(&Request { id: 1, command }).map_err(|e| bad(e.to_string()))?;
-    s.send(bytes, 0)
-        .map_err(socket_error("cannot send to", control))?;
-    let timeout_ms = i64::try_from(timeout.as_millis()).unwrap_or(i64::MAX);
-    if !matches!(s.poll(zmq::POLLIN, timeout_ms), Ok(n) if n > 0) {
-        return Err(NetError::NoReply {
-            endpoint: control.into(),
-            timeout,
-        });
-    }
-    let bytes = s
-        .recv_bytes(zmq::DONTWAIT)
-        .map_err(socket_error("cannot receive from", control))?;
-    let reply: Reply = decode(&bytes).map_err(|e| bad(e.to_string()))?;
-    match reply.outcome {
-        Ok(r) => Ok(r),
-        Err(e) if e.code == ErrorCode::BadVersion => Err(NetError::Version {
-            theirs: "another version".into(),
-            message: e.message,
-        }),
-        Err(e) => Err(NetError::Refused {
-            cmd,
-            code: e.code.as_str().into(),
-            message: e.message,
-        }),
-    }
-}
-
-/// At most one warning a second per socket, with how many were left out:
-/// a peer spraying garbage is counted, not allowed to flood the log.
-struct RateLimited {
-    socket: &'static str,
-    last: Option<Instant>,
-    suppressed: u64,
-}
-
-impl RateLimited {
-    fn new(socket: &'static str) -> Self {
-        RateLimited {
-            socket,
-            last: None,
-            suppressed: 0,
-        }
-    }
-
-    fn warn(&mut self, what: &dyn Display) {
-        let now = Instant::now();
-        if self
-            .last
-            .is_some_and(|l| now.duration_since(l) < Duration::from_secs(1))
-        {
-            self.suppressed += 1;
-            return;
-        }
-        tracing::warn!(
-            socket = self.socket,
-            suppressed_since_last = self.suppressed,
-            "{what}"
-        );
-        self.last = Some(now);
-        self.suppressed = 0;
-    }
-}
+pub use hrrtc_link::control::{hello, request};
 
 #[cfg(test)]
 mod tests {

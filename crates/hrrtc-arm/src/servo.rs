@@ -17,7 +17,7 @@ use crate::arm::VirtualArm;
 use crate::operator::Operator;
 use crate::proxy::Wrench;
 use crate::state::DeviceState;
-use crate::stats::Summary;
+use hrrtc_core::stats::Summary;
 
 /// Receives device states from the servo thread.
 pub trait StateSink: Send {

@@ -15,41 +15,13 @@
 //! end. Torques are never scaled (rotations are not).
 
 use hrrtc_core::na::Vector3;
-use hrrtc_core::{Config, Real};
-use hrrtc_proto::{Contact, Feedback, Pose, Vec3, SCENE_FRAME};
+use hrrtc_core::Real;
+use hrrtc_proto::{Contact, Feedback, SCENE_FRAME};
 
 use crate::proxy::Wrench;
 use crate::state::DeviceState;
 
-/// A scene pose in the wire's form, the quaternion renormalised in `f64` so
-/// that `f32` rounding never fails the protocol's 1e-3 norm check.
-pub fn pose(q: &Config) -> Pose {
-    let t = q.translation.vector;
-    // nalgebra stores a quaternion as [i, j, k, w]: the wire's order.
-    let c = q.rotation.coords;
-    let (x, y, z, w) = (c.x as f64, c.y as f64, c.z as f64, c.w as f64);
-    let n = (x * x + y * y + z * z + w * w).sqrt();
-    let n = if n.is_finite() && n > 0.0 { n } else { 1.0 };
-    Pose::new(
-        [t.x as f64, t.y as f64, t.z as f64],
-        [x / n, y / n, z / n, w / n],
-    )
-}
-
-pub fn vec3(v: &Vector3<Real>) -> Vec3 {
-    [v.x as f64, v.y as f64, v.z as f64]
-}
-
-/// A wire vector as the arm's type; anything not finite becomes zero, so a
-/// bad value can never reach the servo loop.
-pub fn vector(v: &Vec3) -> Vector3<Real> {
-    let r = Vector3::new(v[0] as Real, v[1] as Real, v[2] as Real);
-    if r.iter().all(|c| c.is_finite()) {
-        r
-    } else {
-        Vector3::zeros()
-    }
-}
+pub use hrrtc_link::convert::{pose_from_config as pose, vec3, vector};
 
 /// The protocol's device state for one sampled arm state.
 ///
@@ -85,7 +57,7 @@ pub fn device_state(
                 depth: (c.depth as f64).max(0.0),
             }
         }),
-        delta_p: vec3(&delta_p),
+        delta_p: Some(vec3(&delta_p)),
     }
 }
 
@@ -102,6 +74,7 @@ pub fn guidance(f: &Feedback) -> Wrench {
 mod tests {
     use super::*;
     use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion};
+    use hrrtc_core::Config;
     use hrrtc_proto::{encode_stream, Message};
 
     use crate::state::ContactReport;
@@ -138,13 +111,17 @@ mod tests {
         w.validate().unwrap();
         encode_stream(&w).unwrap();
         assert_eq!((w.frame_id.as_str(), w.seq, w.t), ("scene", 7, 2.5));
-        assert!((w.delta_p[0] - 0.01).abs() < 1e-6, "{:?}", w.delta_p);
+        assert!(
+            (w.delta_p.unwrap()[0] - 0.01).abs() < 1e-6,
+            "{:?}",
+            w.delta_p
+        );
         let c = w.contact.unwrap();
         assert_eq!(c.depth, 0.0);
         assert_eq!(w.force, [1.0, 2.0, 3.0]);
         // Without a previous state, the arm's own per-tick Δp.
         let first = device_state(&state(), 0, 0.0, None);
-        assert!((first.delta_p[0] - 0.001).abs() < 1e-9);
+        assert!((first.delta_p.unwrap()[0] - 0.001).abs() < 1e-9);
     }
 
     #[test]
@@ -157,6 +134,7 @@ mod tests {
             force: [1.0, 0.0, 0.0],
             torque: [0.0, 0.0, 0.5],
             mode: hrrtc_proto::Mode::Guiding,
+            plane: None,
             ellipse: None,
         };
         let g = guidance(&f);

@@ -10,6 +10,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use hrrtc_link::testing::wait_until;
+
 use hrrtc_arm::net::{self, NetArm, NetConfig};
 use hrrtc_arm::operator::{RouteOperator, RouteParams, StillOperator};
 use hrrtc_arm::servo::ServoConfig;
@@ -23,13 +25,7 @@ fn scene_file(name: &str) -> PathBuf {
 }
 
 fn logs() {
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("off")),
-        )
-        .with_test_writer()
-        .try_init();
+    hrrtc_link::logging::init_for_tests();
 }
 
 fn daemon(endpoints: Endpoints) -> DaemonHandle {
@@ -66,20 +62,6 @@ fn link(
         NetConfig::for_endpoints(&endpoints.device, &endpoints.publish),
     )
     .expect("the arm connects")
-}
-
-/// Polls `cond` every 10 ms until it holds or `timeout` passes.
-fn wait_until(timeout: Duration, mut cond: impl FnMut() -> bool) -> bool {
-    let until = Instant::now() + timeout;
-    loop {
-        if cond() {
-            return true;
-        }
-        if Instant::now() >= until {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
 }
 
 /// A SUB socket on the daemon's publish endpoint, for status and path.
@@ -188,10 +170,15 @@ fn daemon_and_arm_solve_wall_hole_and_the_status_stream_matches_the_summary() {
     let streamed_path = path.expect("the path was published");
     assert_eq!(streamed_path.waypoints, solution.waypoints);
     assert_eq!(summary.path_waypoints, Some(solution.waypoints.len()));
-    assert_eq!(solution.waypoints.first().map(|p| p.position), {
-        let t = scene.start.translation.vector;
-        Some([t.x as f64, t.y as f64, t.z as f64])
-    });
+    // The start as the scene file wrote it, without single-precision noise.
+    assert_eq!(
+        solution.waypoints.first().map(|p| p.position),
+        Some([-0.35, -0.25, -0.2])
+    );
+    assert_eq!(
+        solution.waypoints[0].position,
+        hrrtc_link::convert::pose_from_config(&scene.start).position
+    );
 }
 
 #[test]

@@ -32,12 +32,7 @@ fn shipped() -> Vec<(String, Arc<Scene>)> {
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
+    hrrtc_core::stats::quantile(v, 0.5)
 }
 
 fn collision() {
@@ -180,6 +175,7 @@ fn solve(only: &[String]) {
 /// wall and pushed into it while sliding.
 fn contact() {
     use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
+    use hrrtc_core::haptic_sampling::{haptic_ellipse, EllipseParams};
     use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
     use hrrtc_core::operator::{
         ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
@@ -210,15 +206,24 @@ fn contact() {
         ("operator state update, in contact", on),
         ("operator state update, free", off),
     ] {
-        let mut state =
-            OperatorState::update(None, &DeviceReading { pose, force }, &detector).unwrap();
+        let mut state = OperatorState::update(
+            None,
+            &DeviceReading { pose, force },
+            &detector,
+            &EllipseParams::default(),
+        )
+        .unwrap();
         let t = Instant::now();
         for k in 0..n {
             let mut p = pose;
             p.translation.vector.y += 1e-5 * (k % 100) as f32;
-            state =
-                OperatorState::update(Some(&state), &DeviceReading { pose: p, force }, &detector)
-                    .unwrap();
+            state = OperatorState::update(
+                Some(&state),
+                &DeviceReading { pose: p, force },
+                &detector,
+                &EllipseParams::default(),
+            )
+            .unwrap();
         }
         let us = t.elapsed().as_secs_f64() / n as f64 * 1e6;
         println!(
@@ -228,24 +233,33 @@ fn contact() {
     }
     let t = Instant::now();
     for _ in 0..10_000 {
-        assert!(
-            OperatorState::update(None, &DeviceReading { pose: on, force }, &detector)
-                .unwrap()
-                .contact
-                .is_some()
-        );
+        assert!(OperatorState::update(
+            None,
+            &DeviceReading { pose: on, force },
+            &detector,
+            &EllipseParams::default()
+        )
+        .unwrap()
+        .contact
+        .is_some());
     }
     let us = t.elapsed().as_secs_f64() / 10_000.0 * 1e6;
     println!("| operator state update, first contact of an episode | {us:.2} | exact contact query for the plane |");
-    let mut state =
-        OperatorState::update(None, &DeviceReading { pose: on, force }, &detector).unwrap();
+    let mut state = OperatorState::update(
+        None,
+        &DeviceReading { pose: on, force },
+        &detector,
+        &EllipseParams::default(),
+    )
+    .unwrap();
     if let Some(c) = state.contact.as_mut() {
         c.delta_p = Vector3::new(0.0, 0.002, 0.0);
     }
     let contact = state.contact.unwrap();
+    let ellipse = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
     let validator = Validator::new(scene.clone(), 0.005);
     for kind in [ShooterKind::Hrrtc, ShooterKind::Irrtc] {
-        let mut shooter = ContactShooter::new(kind, ShooterParams::default(), &validator);
+        let shooter = ContactShooter::new(kind, ShooterParams::default(), &validator);
         let mut rng = Rng::new(1);
         let draws = 50_000;
         let checks0 = validator.checks();
@@ -253,7 +267,7 @@ fn contact() {
         let ok = (0..draws)
             .filter(|_| {
                 shooter
-                    .shoot(&contact, &on, &validator, &mut rng)
+                    .shoot(&contact, &ellipse, &on, &validator, &mut rng)
                     .outcome
                     .is_ok()
             })

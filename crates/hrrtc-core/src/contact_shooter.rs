@@ -1,6 +1,6 @@
 //! ContactShooter: turns a point of the contact plane into a contact
 //! configuration of the part, for H-RRT-C (points in HapticSampling's ellipse,
-//! variable orientation) and for I-RRT-C, kept as the baseline (points over
+//! the one the operator state carries, variable orientation) and for I-RRT-C, kept as the baseline (points over
 //! the whole plane within the workspace bounds, orientation fixed at the one
 //! the part had when contact began).
 //!
@@ -16,7 +16,7 @@
 //! reason.
 
 use crate::collision::CollisionWorld;
-use crate::haptic_sampling::{haptic_ellipse, Ellipse, EllipseParams};
+use crate::haptic_sampling::Ellipse;
 use crate::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use crate::operator::{contact_point, tangent_of, Contact};
 use crate::rng::Rng;
@@ -41,7 +41,6 @@ pub enum ShooterKind {
 
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShooterParams {
-    pub ellipse: EllipseParams,
     /// Standard deviation of the random rotation about n_c added to the
     /// device orientation (rad). Default 0.2 (11°).
     pub yaw_spread: Real,
@@ -58,7 +57,6 @@ pub struct ShooterParams {
 impl Default for ShooterParams {
     fn default() -> Self {
         ShooterParams {
-            ellipse: EllipseParams::default(),
             yaw_spread: 0.2,
             tilt_spread: 0.05,
             tolerance: DEFAULT_CONTACT_TOLERANCE,
@@ -94,8 +92,6 @@ pub struct Shot {
 pub struct ContactShooter {
     pub kind: ShooterKind,
     pub params: ShooterParams,
-    /// The last θ, kept while the operator does not move along the plane.
-    pub last_theta: Real,
     /// The part's vertices (its frame), to find its contact point.
     vertices: Vec<Point3<Real>>,
     /// Obstacles grown to δ/2 + tolerance, rounded: the band's outer edge.
@@ -110,31 +106,25 @@ impl ContactShooter {
         ContactShooter {
             kind,
             params,
-            last_theta: 0.0,
             vertices: scene.part_mesh.vertices.clone(),
             band: scene.world.within(margin + params.tolerance),
             margin,
         }
     }
 
-    /// The ellipse H-RRT-C would sample in for `contact` (without drawing).
-    pub fn ellipse(&self, contact: &Contact) -> Ellipse {
-        haptic_ellipse(contact, &self.params.ellipse, self.last_theta)
-    }
-
-    /// Draws one contact configuration (Algorithm 1, line 7).
+    /// Draws one contact configuration (Algorithm 1, line 7): for H-RRT-C a
+    /// point of `ellipse`, HapticSampling's ellipse for `contact`.
     pub fn shoot(
-        &mut self,
+        &self,
         contact: &Contact,
+        ellipse: &Ellipse,
         q_device: &Config,
         validator: &Validator,
         rng: &mut Rng,
     ) -> Shot {
         match self.kind {
             ShooterKind::Hrrtc => {
-                let e = self.ellipse(contact);
-                self.last_theta = e.theta;
-                let point = e.sample(rng);
+                let point = ellipse.sample(rng);
                 let orientation = if self.params.fixed_orientation {
                     contact.start_orientation
                 } else {

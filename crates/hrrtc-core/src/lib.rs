@@ -13,7 +13,8 @@
 //! - [`nn`]: nearest-neighbour search; [`roadmap`]: nodes, edges, connected
 //!   components.
 //! - [`planner`]: RRT and BiRRT, and `add_configuration`.
-//! - [`path`]: solution paths and the random-shortcut optimizer.
+//! - [`path`]: solution paths and the random-shortcut optimizer; [`stats`]:
+//!   quantiles and summaries of measurements.
 //!
 //! Then the paper's own contribution, in its order:
 //! - [`operator`]: the operator state (q_device, contact, n_c, t_c, f_u, Δp).
@@ -40,6 +41,7 @@ pub mod rng;
 pub mod roadmap;
 pub mod scene;
 pub mod space;
+pub mod stats;
 pub mod union_boundary;
 pub mod validation;
 

@@ -28,8 +28,17 @@
 //! tube. [`ContactDetector::keeping_first_plane`] restores the paper's rule.
 //! The contact point follows the part: it is the middle of the part's
 //! vertices nearest to the plane, projected on it.
+//!
+//! In contact, the state also carries HapticSampling's ellipse (Algorithm 1,
+//! lines 2–6), computed here once per reading: the planner's contact shooter
+//! samples that ellipse and the daemon's feedback shows that same ellipse, so
+//! the operator never sees a region other than the one the planner draws in.
+//! Its θ memory (the last direction of motion, kept while the part does not
+//! slide) is the previous state's ellipse, and starts afresh with each
+//! contact episode.
 
 use crate::collision::CollisionWorld;
+use crate::haptic_sampling::{haptic_ellipse, Ellipse, EllipseParams};
 use crate::na::{Point3, Unit, UnitQuaternion, Vector3};
 use crate::{Config, Real};
 
@@ -87,6 +96,9 @@ pub struct Contact {
 pub struct OperatorState {
     pub q_device: Config,
     pub contact: Option<Contact>,
+    /// HapticSampling's ellipse for `contact`: present exactly when
+    /// `contact` is.
+    pub ellipse: Option<Ellipse>,
 }
 
 /// The scene queries the operator state needs, prepared once per scene.
@@ -207,7 +219,8 @@ fn finite(v: &Vector3<Real>) -> bool {
 }
 
 impl OperatorState {
-    /// The state after `reading`, given the previous one.
+    /// The state after `reading`, given the previous one; `sampling` shapes
+    /// the ellipse of a contact.
     ///
     /// Defined behaviour on bad input: a pose with a NaN, an infinity or a
     /// non-unit quaternion is refused (`ReadingError::BadPose`; the caller
@@ -216,6 +229,7 @@ impl OperatorState {
         previous: Option<&OperatorState>,
         reading: &DeviceReading,
         detector: &ContactDetector,
+        sampling: &EllipseParams,
     ) -> Result<OperatorState, ReadingError> {
         let q = reading.pose;
         let r = q.rotation.coords;
@@ -269,9 +283,18 @@ impl OperatorState {
                 start_height,
             })
         });
+        let ellipse = contact.map(|c| {
+            // θ carries over only within one episode on one plane.
+            let last_theta = previous
+                .and_then(|p| p.contact.zip(p.ellipse))
+                .filter(|(pc, _)| pc.plane_point == c.plane_point && pc.normal == c.normal)
+                .map_or(0.0, |(_, e)| e.theta);
+            haptic_ellipse(&c, sampling, last_theta)
+        });
         Ok(OperatorState {
             q_device: q,
             contact,
+            ellipse,
         })
     }
 }

@@ -287,7 +287,7 @@ fn the_operator_state_enters_and_leaves_contact_with_the_face_normal() {
         pose,
         force: -n.into_inner() * 4.0,
     };
-    let s0 = OperatorState::update(None, &read(on), &d).unwrap();
+    let s0 = OperatorState::update(None, &read(on), &d, &EllipseParams::default()).unwrap();
     let c = s0.contact.expect("1 mm from the face is contact");
     assert!(
         c.normal.dot(&n) > 0.9999,
@@ -307,23 +307,23 @@ fn the_operator_state_enters_and_leaves_contact_with_the_face_normal() {
         Translation3::from(on.translation.vector + c.tangent.into_inner() * 0.01),
         on.rotation,
     );
-    let s1 = OperatorState::update(Some(&s0), &read(slide), &d).unwrap();
+    let s1 = OperatorState::update(Some(&s0), &read(slide), &d, &EllipseParams::default()).unwrap();
     let c1 = s1.contact.unwrap();
     assert_eq!(c1.plane_point, c.plane_point);
     assert!((c1.delta_p - c.tangent.into_inner() * 0.01).norm() < 1e-5);
     // Lifted beyond the threshold: out of contact.
     let (_, far, _) = tilted(DEFAULT_CONTACT_THRESHOLD + 0.002);
-    let s2 = OperatorState::update(Some(&s1), &read(far), &d).unwrap();
+    let s2 = OperatorState::update(Some(&s1), &read(far), &d, &EllipseParams::default()).unwrap();
     assert!(s2.contact.is_none());
     // Bad poses are refused; a NaN force counts as zero.
     let mut bad = on;
     bad.translation.vector.x = Real::NAN;
-    assert!(OperatorState::update(Some(&s2), &read(bad), &d).is_err());
+    assert!(OperatorState::update(Some(&s2), &read(bad), &d, &EllipseParams::default()).is_err());
     let nan_force = DeviceReading {
         pose: on,
         force: Vector3::new(Real::NAN, 0.0, 0.0),
     };
-    let s3 = OperatorState::update(None, &nan_force, &d).unwrap();
+    let s3 = OperatorState::update(None, &nan_force, &d, &EllipseParams::default()).unwrap();
     assert_eq!(s3.contact.unwrap().force, Vector3::zeros());
 }
 
@@ -378,13 +378,13 @@ fn contact_moves_to_the_channel_wall_once_the_part_is_past_the_entry_face() {
         (detector(&scene), true),
         (detector(&scene).keeping_first_plane(), false),
     ] {
-        let s0 = OperatorState::update(None, &at_face, &d).unwrap();
+        let s0 = OperatorState::update(None, &at_face, &d, &EllipseParams::default()).unwrap();
         let c0 = s0.contact.expect("on the front face");
         assert!(c0.normal.x < -0.999, "{:?}", c0.normal);
-        let s1 = OperatorState::update(Some(&s0), &mouth, &d).unwrap();
+        let s1 = OperatorState::update(Some(&s0), &mouth, &d, &EllipseParams::default()).unwrap();
         // Still within 6 mm of the front face's plane: the same episode.
         assert_eq!(s1.contact.unwrap().plane_point, c0.plane_point);
-        let s2 = OperatorState::update(Some(&s1), &inside, &d).unwrap();
+        let s2 = OperatorState::update(Some(&s1), &inside, &d, &EllipseParams::default()).unwrap();
         let c2 = s2.contact.expect("against the right wall");
         if follows {
             assert!(c2.normal.y < -0.999, "the wall's normal: {:?}", c2.normal);
@@ -403,16 +403,26 @@ fn accepted_contact_configurations_are_free_and_within_the_band_on_a_tilted_face
     let d = detector(&scene);
     for kind in [ShooterKind::Hrrtc, ShooterKind::Irrtc] {
         let params = ShooterParams::default();
-        let mut shooter = ContactShooter::new(kind, params, &validator);
+        let shooter = ContactShooter::new(kind, params, &validator);
         let mut rng = Rng::new(4);
         let (mut accepted, mut rejected) = (0, 0);
         // A firm, sliding push so the ellipse reaches the face's edges too.
         let force = -n.into_inner() * 8.0 + on.rotation * Vector3::x() * 6.0;
-        let state = OperatorState::update(None, &DeviceReading { pose: on, force }, &d).unwrap();
+        let state = OperatorState::update(
+            None,
+            &DeviceReading { pose: on, force },
+            &d,
+            &EllipseParams::default(),
+        )
+        .unwrap();
         let mut contact = state.contact.unwrap();
         contact.delta_p = on.rotation * Vector3::new(0.002, 0.001, 0.0);
+        let ellipse = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
         for _ in 0..2000 {
-            match shooter.shoot(&contact, &on, &validator, &mut rng).outcome {
+            match shooter
+                .shoot(&contact, &ellipse, &on, &validator, &mut rng)
+                .outcome
+            {
                 Ok(q) => {
                     accepted += 1;
                     assert!(q
@@ -442,7 +452,7 @@ fn accepted_contact_configurations_are_free_and_within_the_band_on_a_tilted_face
             let shot = (0..200)
                 .find_map(|_| {
                     shooter
-                        .shoot(&contact, &on, &validator, &mut rng)
+                        .shoot(&contact, &ellipse, &on, &validator, &mut rng)
                         .outcome
                         .ok()
                 })
@@ -478,6 +488,7 @@ fn alpha_one_is_birrt_with_the_same_seed() {
     i.set_operator_state(Some(OperatorState {
         q_device: parked,
         contact: None,
+        ellipse: None,
     }));
     let forever = std::time::Duration::from_secs(3600);
     assert!(planner::run(&mut b, limits, forever, |_, _| {}));
@@ -514,6 +525,7 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
             p.set_operator_state(Some(OperatorState {
                 q_device: q,
                 contact: None,
+                ellipse: None,
             }));
             p.step();
             p.step(); // the same q_device again: skipped
@@ -555,6 +567,7 @@ fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
             force: -n.into_inner() * 5.0,
         },
         &d,
+        &EllipseParams::default(),
     )
     .unwrap();
     for k in 0..500 {
@@ -570,6 +583,11 @@ fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
                 c.force
             };
         }
+        // The ellipse of the degenerate contact, as the operator state
+        // would carry it.
+        state.ellipse = state
+            .contact
+            .map(|c| haptic_ellipse(&c, &EllipseParams::default(), 0.0));
         p.set_operator_state(Some(state));
         p.step();
         assert!(p.ellipse().is_some());
@@ -591,4 +609,92 @@ fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
             .chain(q.rotation.coords.iter())
             .all(|x| x.is_finite()));
     }
+}
+
+#[test]
+fn the_planner_samples_the_ellipse_the_operator_state_carries() {
+    let (scene, on, n) = tilted(0.0005);
+    let settings = PlannerSettings {
+        resolution: 0.004,
+        ..PlannerSettings::for_scene(&scene)
+    };
+    let mut p =
+        InteractivePlanner::new(scene.clone(), settings, InteractiveSettings::default()).unwrap();
+    let d = detector(&scene);
+    let reading = DeviceReading {
+        pose: on,
+        force: -n.into_inner() * 5.0,
+    };
+    let mut state = OperatorState::update(None, &reading, &d, &EllipseParams::default()).unwrap();
+    let computed = state.ellipse.expect("an ellipse in contact");
+    assert_eq!(
+        computed,
+        haptic_ellipse(&state.contact.unwrap(), &EllipseParams::default(), 0.0)
+    );
+    // A much smaller ellipse than the 5 N push gives (8 cm across): if the
+    // planner computed its own, its samples would fall outside this one.
+    let small = Ellipse {
+        semi_major: 0.012,
+        semi_minor: 0.004,
+        ..computed
+    };
+    state.ellipse = Some(small);
+    p.set_operator_state(Some(state));
+    assert_eq!(p.ellipse(), Some(small));
+    let before = p.base().roadmap.node_count();
+    for _ in 0..400 {
+        p.step();
+    }
+    let contact = state.contact.unwrap();
+    let nodes = &p.base().roadmap.nodes()[before..];
+    assert!(nodes.len() > 50, "only {} contact nodes", nodes.len());
+    for node in nodes {
+        let (point, _) = hrrtc_core::operator::contact_point(
+            d.vertices(),
+            &node.config,
+            &contact.plane_point,
+            &contact.normal,
+        );
+        assert!(
+            small.contains(&point, 1e-4),
+            "a contact node at {point:?}, outside the ellipse the state carries"
+        );
+    }
+}
+
+#[test]
+fn the_ellipse_keeps_its_direction_within_an_episode_and_forgets_it_after() {
+    let (scene, on, n) = tilted(0.0005);
+    let d = detector(&scene);
+    let params = EllipseParams::default();
+    // Pushing into the face and along it: an elongated ellipse.
+    let force = -n.into_inner() * 4.0 + on.rotation * Vector3::x() * 3.0;
+    let at = |q: Config| DeviceReading { pose: q, force };
+    let slide = |dx: Real, dy: Real| {
+        Config::from_parts(
+            Translation3::from(on.translation.vector + on.rotation * Vector3::new(dx, dy, 0.0)),
+            on.rotation,
+        )
+    };
+    let s0 = OperatorState::update(None, &at(on), &d, &params).unwrap();
+    let s1 = OperatorState::update(Some(&s0), &at(slide(0.0, 0.002)), &d, &params).unwrap();
+    let theta = s1.ellipse.unwrap().theta;
+    assert!(
+        theta.abs() > 0.1,
+        "sliding sideways turns the ellipse: {theta}"
+    );
+    // Held still: no motion, the direction stays.
+    let s2 = OperatorState::update(Some(&s1), &at(slide(0.0, 0.002)), &d, &params).unwrap();
+    assert_eq!(s2.ellipse.unwrap().theta, theta);
+    // Lifted straight off, then put straight back: a new episode with no
+    // motion along the face, and no memory of the last one's direction.
+    let back = slide(0.0, 0.002);
+    let off = Config::from_parts(
+        Translation3::from(back.translation.vector + n.into_inner() * 0.05),
+        on.rotation,
+    );
+    let s3 = OperatorState::update(Some(&s2), &at(off), &d, &params).unwrap();
+    assert!(s3.contact.is_none() && s3.ellipse.is_none());
+    let s4 = OperatorState::update(Some(&s3), &at(back), &d, &params).unwrap();
+    assert_eq!(s4.ellipse.unwrap().theta, 0.0);
 }

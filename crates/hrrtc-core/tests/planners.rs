@@ -263,3 +263,28 @@ fn no_accepted_edge_crosses_a_wall_two_resolutions_thick() {
         }
     }
 }
+
+#[test]
+fn add_configuration_refuses_configurations_outside_the_bounds() {
+    let scene = scene("free");
+    let mut base = PlannerBase::new(scene.clone(), PlannerSettings::for_scene(&scene)).unwrap();
+    let space = &scene.space;
+    let inside = Config::from_parts(
+        Translation3::from((space.min.coords + space.max.coords) / 2.0),
+        UnitQuaternion::identity(),
+    );
+    assert!(base.add_configuration(&inside).node.is_some());
+    // Free (there is nothing out there) but 25 cm beyond the bounds.
+    let outside = Config::from_parts(
+        Translation3::new(
+            space.min.x - 0.25,
+            inside.translation.y,
+            inside.translation.z,
+        ),
+        UnitQuaternion::identity(),
+    );
+    let nodes = base.roadmap.node_count();
+    assert!(scene.world.is_free(&outside));
+    assert_eq!(base.add_configuration(&outside).node, None);
+    assert_eq!(base.roadmap.node_count(), nodes);
+}

@@ -13,7 +13,7 @@ use std::io::Cursor;
 use serde::de::{self, DeserializeOwned, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::{Deserializer as _, Serialize};
 
-use crate::stream::{Event, Topic};
+use crate::topic::Topic;
 use crate::validate::Invalid;
 use crate::{MAX_FRAME_BYTES, PROTOCOL_VERSION};
 pub(crate) use wire::{Head, Loose};
@@ -161,22 +161,23 @@ pub fn decode_stream<M: StreamMessage, F: AsRef<[u8]>>(frames: &[F]) -> Result<M
     decode(payload)
 }
 
-/// Decodes a multipart stream message on any topic, as a client that
-/// subscribes to everything the daemon publishes does.
-pub fn decode_event<F: AsRef<[u8]>>(frames: &[F]) -> Result<Event, DecodeError> {
-    let (topic, payload) = split_frames(frames)?;
-    Ok(match topic {
-        Topic::Device => Event::Device(decode(payload)?),
-        Topic::Feedback => Event::Feedback(decode(payload)?),
-        Topic::Status => Event::Status(decode(payload)?),
-        Topic::Roadmap => Event::Roadmap(decode(payload)?),
-        Topic::Path => Event::Path(decode(payload)?),
-    })
+/// The integer `seq` of a payload that has one, whatever else is wrong with
+/// it: a device state refused as invalid still arrived, and the daemon does
+/// not count it as missing from the sequence.
+pub fn peek_seq(payload: &[u8]) -> Option<u64> {
+    read_head("message", payload)
+        .ok()
+        .and_then(|h| Loose::int(&h.seq))
 }
 
-fn split_frames<F: AsRef<[u8]>>(frames: &[F]) -> Result<(Topic, &[u8]), DecodeError> {
+/// The topic and payload of a two-frame stream message.
+pub(crate) fn split_frames<F: AsRef<[u8]>>(frames: &[F]) -> Result<(Topic, &[u8]), DecodeError> {
     match frames {
-        [topic, payload] => Ok((Topic::parse(topic.as_ref())?, payload.as_ref())),
+        [topic, payload] => {
+            let topic = topic.as_ref();
+            let known = Topic::from_frame(topic).ok_or_else(|| unknown_topic(topic))?;
+            Ok((known, payload.as_ref()))
+        }
         _ => Err(DecodeError::undecodable(
             "multipart message",
             format!("{} frames, expected 2 (topic, payload)", frames.len()),
@@ -193,10 +194,14 @@ pub(crate) fn unknown_topic(frame: &[u8]) -> DecodeError {
 /// How much of a peer's text an error message repeats.
 const MAX_REASON_CHARS: usize = 200;
 
-/// The deepest nesting accepted in a frame. The deepest message (a reply
-/// carrying a path) nests five levels; the limit keeps recursion in the
-/// decoder shallow whatever arrives.
-const MAX_NESTING: usize = 16;
+/// The deepest nesting accepted in a frame, counting the message's own map
+/// as level 1. The deepest message (a reply carrying a path) nests five
+/// levels; the limit keeps recursion in the decoder shallow whatever arrives.
+pub const MAX_NESTING: usize = 16;
+
+/// rmp-serde's depth counter fails on entering the container that brings
+/// it to zero, so it is set one above the deepest level accepted.
+const DECODER_DEPTH: usize = MAX_NESTING + 1;
 
 /// `s`, cut to at most `max` characters.
 pub(crate) fn clip(s: &str, max: usize) -> String {
@@ -211,7 +216,7 @@ fn deserializer(
     payload: &[u8],
 ) -> rmp_serde::Deserializer<rmp_serde::decode::ReadReader<Cursor<&[u8]>>> {
     let mut de = rmp_serde::Deserializer::new(Cursor::new(payload));
-    de.set_max_depth(MAX_NESTING);
+    de.set_max_depth(DECODER_DEPTH);
     de
 }
 
@@ -223,7 +228,7 @@ pub(crate) fn from_body<T: DeserializeOwned>(
     // The head has already walked the whole frame within the nesting limit;
     // the slice reader borrows strings instead of copying them.
     let mut de = rmp_serde::Deserializer::from_read_ref(payload);
-    de.set_max_depth(MAX_NESTING);
+    de.set_max_depth(DECODER_DEPTH);
     T::deserialize(&mut de).map_err(|e| DecodeError::undecodable(kind, e))
 }
 
@@ -284,6 +289,8 @@ impl<'de> Visitor<'de> for HeadVisitor {
             v: None,
             id: None,
             cmd: None,
+            seq: None,
+            shooter: None,
         };
         while let Some(key) = map.next_key::<String>()? {
             if head.keys.contains(key.as_str()) {
@@ -296,6 +303,8 @@ impl<'de> Visitor<'de> for HeadVisitor {
                 "v" => Some(&mut head.v),
                 "id" => Some(&mut head.id),
                 "cmd" => Some(&mut head.cmd),
+                "seq" => Some(&mut head.seq),
+                "shooter" => Some(&mut head.shooter),
                 _ => None,
             };
             match slot {
@@ -389,6 +398,11 @@ pub(crate) mod wire {
         pub v: Option<Loose>,
         pub id: Option<Loose>,
         pub cmd: Option<Loose>,
+        /// A stream message's sequence number, readable even when the rest of
+        /// the message is refused.
+        pub seq: Option<Loose>,
+        /// `set_params`'s shooter, checked against the names before decoding.
+        pub shooter: Option<Loose>,
     }
 
     /// A value read without insisting on its type.

@@ -41,6 +41,8 @@ pub enum Command {
     Pause,
     /// Discards the roadmap and the solution; the scene and parameters stay.
     Reset,
+    /// Replies with every planner parameter's value ([`ParamValues`]).
+    GetParams,
     /// Replies with a [`Status`].
     GetStatus,
     /// Replies with the solution [`Path`], or `no_path`.
@@ -51,10 +53,11 @@ pub enum Command {
 
 impl Command {
     /// Every command's `cmd`.
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 10] = [
         "hello",
         "load_scene",
         "set_params",
+        "get_params",
         "start",
         "pause",
         "reset",
@@ -69,6 +72,7 @@ impl Command {
             Command::Hello { .. } => "hello",
             Command::LoadScene { .. } => "load_scene",
             Command::SetParams(_) => "set_params",
+            Command::GetParams => "get_params",
             Command::Start => "start",
             Command::Pause => "pause",
             Command::Reset => "reset",
@@ -84,7 +88,9 @@ impl Command {
             "hello" => &["client"],
             "load_scene" => &["path"],
             "set_params" => &Params::FIELDS,
-            "start" | "pause" | "reset" | "get_status" | "get_path" | "shutdown" => &[],
+            "get_params" | "start" | "pause" | "reset" | "get_status" | "get_path" | "shutdown" => {
+                &[]
+            }
             _ => return None,
         })
     }
@@ -138,18 +144,29 @@ impl Params {
         "seed",
     ];
 
+    /// The range of `ellipse_gain` (m²/N): wide, but inside what the
+    /// planner's single-precision geometry represents.
+    pub const GAIN_RANGE: (f64, f64) = (1e-9, 1e3);
+    /// The range of `ellipse_max_area` (m²); `ellipse_min_area` may also be 0.
+    pub const AREA_RANGE: (f64, f64) = (1e-12, 1e6);
+
     fn validate(&self) -> Result<(), Invalid> {
         if let Some(a) = self.alpha {
             check::in_range("alpha", a, 0.0, 1.0)?;
         }
         if let Some(g) = self.ellipse_gain {
-            check::in_range("ellipse_gain", g, f64::MIN_POSITIVE, f64::MAX)?;
+            check::in_range("ellipse_gain", g, Self::GAIN_RANGE.0, Self::GAIN_RANGE.1)?;
         }
         if let Some(a) = self.ellipse_min_area {
-            check::non_negative("ellipse_min_area", a)?;
+            check::in_range("ellipse_min_area", a, 0.0, Self::AREA_RANGE.1)?;
         }
         if let Some(a) = self.ellipse_max_area {
-            check::in_range("ellipse_max_area", a, f64::MIN_POSITIVE, f64::MAX)?;
+            check::in_range(
+                "ellipse_max_area",
+                a,
+                Self::AREA_RANGE.0,
+                Self::AREA_RANGE.1,
+            )?;
         }
         if let (Some(min), Some(max)) = (self.ellipse_min_area, self.ellipse_max_area) {
             if min > max {
@@ -160,6 +177,68 @@ impl Params {
             }
         }
         Ok(())
+    }
+}
+
+/// Every planner parameter's value, the result of `get_params`: the ones
+/// `set_params` changes, then the fixed ones a client may want to show or
+/// reproduce.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParamValues {
+    pub alpha: f64,
+    pub ellipse_gain: f64,
+    pub ellipse_min_area: f64,
+    pub ellipse_max_area: f64,
+    pub contact: bool,
+    pub shooter: Shooter,
+    pub seed: u64,
+    /// φ's cap (rad): the ellipse is at most exp(4 · this) times longer than
+    /// it is wide.
+    pub ellipse_max_phi: f64,
+    /// The part is in contact when it collides or comes closer than this to
+    /// a box obstacle (m).
+    pub contact_threshold: f64,
+    /// Contact configurations rest between δ/2 and δ/2 + this from the
+    /// surface (m).
+    pub contact_band: f64,
+    /// `follow_surfaces`: the sampling plane moves to the surface the part
+    /// touches once it has left the first one; `first_plane`: the paper's
+    /// rule, the first contact's plane until contact ends.
+    pub contact_rule: ContactRule,
+    /// The edge-validation step δ of the loaded scene (m), nil without one.
+    /// `q_device` must move by more than δ to be drawn again.
+    pub resolution: Option<f64>,
+    /// The spread of a contact sample's orientation (rad, standard
+    /// deviations): about the normal, and about an in-plane axis.
+    pub yaw_spread: f64,
+    pub tilt_spread: f64,
+}
+
+/// Which plane contact samples are drawn on during a contact episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactRule {
+    FollowSurfaces,
+    FirstPlane,
+}
+
+fn validate_param_values(p: &ParamValues) -> Result<(), Invalid> {
+    check::in_range("alpha", p.alpha, 0.0, 1.0)?;
+    for (field, x) in [
+        ("ellipse_gain", p.ellipse_gain),
+        ("ellipse_min_area", p.ellipse_min_area),
+        ("ellipse_max_area", p.ellipse_max_area),
+        ("ellipse_max_phi", p.ellipse_max_phi),
+        ("contact_threshold", p.contact_threshold),
+        ("contact_band", p.contact_band),
+        ("yaw_spread", p.yaw_spread),
+        ("tilt_spread", p.tilt_spread),
+    ] {
+        check::non_negative(field, x)?;
+    }
+    match p.resolution {
+        Some(r) => check::non_negative("resolution", r),
+        None => Ok(()),
     }
 }
 
@@ -175,6 +254,11 @@ pub enum Shooter {
     /// No contact shooter: in contact the planner takes the device's own
     /// configuration, as outside contact.
     None,
+}
+
+impl Shooter {
+    /// The values on the wire, exactly (lower case).
+    pub const NAMES: [&'static str; 3] = ["hrrtc", "irrtc", "none"];
 }
 
 /// The daemon's answer to one request.
@@ -215,6 +299,7 @@ pub enum Response {
     Hello(HelloInfo),
     LoadScene,
     SetParams,
+    GetParams(ParamValues),
     Start,
     Pause,
     Reset,
@@ -230,6 +315,7 @@ impl Response {
             Response::Hello(_) => "hello",
             Response::LoadScene => "load_scene",
             Response::SetParams => "set_params",
+            Response::GetParams(_) => "get_params",
             Response::Start => "start",
             Response::Pause => "pause",
             Response::Reset => "reset",
@@ -372,6 +458,26 @@ fn request_from(payload: &[u8], head: &Head) -> Result<Request, Rejection> {
             format!("{name} takes no argument {:?}", clip(key, 64)),
         ));
     }
+    // A string that names no shooter is an argument out of its range, not a
+    // malformed request: say so before serde refuses it as a type error.
+    if let Some(Loose::Text(s)) = &head.shooter {
+        if !Shooter::NAMES.contains(&s.as_str()) {
+            let source = invalid(
+                "shooter",
+                Problem::NotOneOf {
+                    found: clip(s, 64),
+                    expected: &Shooter::NAMES,
+                },
+            );
+            return Err(Rejection::new(
+                Some(id),
+                DecodeError::Invalid {
+                    kind: Request::KIND,
+                    source,
+                },
+            ));
+        }
+    }
     let command =
         from_body(Request::KIND, payload).map_err(|cause| Rejection::new(Some(id), cause))?;
     Ok(Request { id, command })
@@ -391,6 +497,7 @@ struct ReplyOut<'a> {
 #[serde(untagged)]
 enum ResultOut<'a> {
     Hello(&'a HelloInfo),
+    Params(&'a ParamValues),
     Status(&'a Status),
     Path(&'a Path),
     Nothing(Nothing),
@@ -415,6 +522,7 @@ impl Serialize for Reply {
             Ok(r) => {
                 let result = match r {
                     Response::Hello(h) => ResultOut::Hello(h),
+                    Response::GetParams(p) => ResultOut::Params(p),
                     Response::GetStatus(st) => ResultOut::Status(st),
                     Response::GetPath(p) => ResultOut::Path(p),
                     _ => ResultOut::Nothing(Nothing {}),
@@ -469,6 +577,7 @@ impl Reply {
                 )),
             }),
             Some("hello") => read(payload, Response::Hello),
+            Some("get_params") => read(payload, Response::GetParams),
             Some("get_status") => read(payload, Response::GetStatus),
             Some("get_path") => read(payload, Response::GetPath),
             Some("load_scene") => read(payload, nothing(Response::LoadScene)),
@@ -526,6 +635,7 @@ impl Message for Reply {
                     None => Ok(()),
                 }
             }
+            Ok(Response::GetParams(p)) => validate_param_values(p).map_err(in_result),
             Ok(Response::GetStatus(s)) => validate_status(s).map_err(in_result),
             Ok(Response::GetPath(p)) => validate_path(p).map_err(in_result),
             Ok(_) => Ok(()),

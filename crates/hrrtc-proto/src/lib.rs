@@ -29,27 +29,29 @@ pub mod codec;
 pub mod control;
 pub mod geometry;
 pub mod stream;
+pub mod topic;
 pub mod unity;
 pub mod validate;
 
 pub use codec::{
-    decode, decode_event, decode_stream, encode, encode_stream, DecodeError, EncodeError, Message,
+    decode, decode_stream, encode, encode_stream, peek_seq, DecodeError, EncodeError, Message,
     StreamMessage,
 };
 pub use control::{
-    decode_request, Command, ErrorCode, HelloInfo, Params, Rejection, Reply, ReplyError, Request,
-    Response, Shooter,
+    decode_request, Command, ContactRule, ErrorCode, HelloInfo, ParamValues, Params, Rejection,
+    Reply, ReplyError, Request, Response, Shooter,
 };
 pub use geometry::{Pose, Quat, Vec3};
 pub use stream::{
-    seq_gap, Contact, DeviceState, Dropped, Ellipse, Event, Feedback, Link, Mode, Path,
-    PlannerState, RoadmapDelta, SourceCounts, Sources, Status, Topic,
+    decode_event, seq_gap, Contact, ContactPlane, DeviceState, Dropped, Ellipse, Event, Feedback,
+    Link, Mode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status,
 };
+pub use topic::Topic;
 pub use validate::{Invalid, Problem};
 
 /// The protocol version written into every message as `v`. A receiver refuses
 /// any other value ([`DecodeError::BadVersion`]).
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// The largest payload frame either side accepts, in bytes, checked before
 /// any decoding. Every message hrrtc sends fits (see the per-message limits in
@@ -83,6 +85,6 @@ pub const STATUS_RATE_HZ: f64 = 20.0;
 /// and status reports `link: "stale"` until states arrive again.
 pub const LINK_STALE_AFTER_S: f64 = 0.5;
 
-/// The only frame in protocol version 1: the scene's right-handed frame with
+/// The only frame of the protocol: the scene's right-handed frame with
 /// Z up, in which every position, vector and orientation is expressed.
 pub const SCENE_FRAME: &str = "scene";

@@ -9,64 +9,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::codec::{plain_message, unknown_topic, DecodeError, StreamMessage};
+use crate::codec::{decode, plain_message, split_frames, DecodeError, StreamMessage};
 use crate::geometry::{Pose, Vec3};
+use crate::topic::Topic;
 use crate::validate::{self as check, invalid, Invalid, Problem};
 use crate::SCENE_FRAME;
 
-/// The topic frame in front of each stream message. No topic is a prefix of
-/// another, so ZeroMQ's prefix subscription selects exactly one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Topic {
-    /// [`DeviceState`], device → daemon.
-    Device,
-    /// [`Feedback`], daemon → clients, one per device state.
-    Feedback,
-    /// [`Status`], daemon → clients, at [`crate::STATUS_RATE_HZ`].
-    Status,
-    /// [`RoadmapDelta`], daemon → clients, as the roadmap grows.
-    Roadmap,
-    /// [`Path`], daemon → clients, when a solution is found.
-    Path,
-}
-
-impl Topic {
-    pub const ALL: [Topic; 5] = [
-        Topic::Device,
-        Topic::Feedback,
-        Topic::Status,
-        Topic::Roadmap,
-        Topic::Path,
-    ];
-
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            Topic::Device => "device",
-            Topic::Feedback => "feedback",
-            Topic::Status => "status",
-            Topic::Roadmap => "roadmap",
-            Topic::Path => "path",
-        }
-    }
-
-    pub const fn as_bytes(self) -> &'static [u8] {
-        self.as_str().as_bytes()
-    }
-
-    /// The topic a frame names exactly (not by prefix).
-    pub fn parse(frame: &[u8]) -> Result<Topic, DecodeError> {
-        Topic::ALL
-            .into_iter()
-            .find(|t| t.as_bytes() == frame)
-            .ok_or_else(|| unknown_topic(frame))
-    }
-}
-
 /// What the device knows, published at the device rate: the paper's
-/// `q_device`, the operator's force `f_u`, the contact and `Δp`.
+/// `q_device` and the operator's force `f_u`. The contact and `Δp` that the
+/// device may also report are informative: the daemon finds the contact
+/// from its own geometry of the scene (the one its roadmap is valid in) and
+/// takes `Δp` from consecutive poses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DeviceState {
-    /// The frame of every pose and vector here; [`SCENE_FRAME`] in version 1.
+    /// The frame of every pose and vector here; [`SCENE_FRAME`].
     pub frame_id: String,
     /// One more than in the device's previous state; a restarted device may
     /// start again from 0.
@@ -83,11 +39,15 @@ pub struct DeviceState {
     pub force: Vec3,
     /// The torque the operator applies to the part (N·m), about its origin.
     pub torque: Vec3,
-    /// The first contact of the part with an obstacle, `None` in free space.
+    /// Informative: the device's own first contact of the part with an
+    /// obstacle, `None` in free space or when the device does not detect
+    /// contact. Validated, logged, not planned on.
+    #[serde(default)]
     pub contact: Option<Contact>,
-    /// The part's position minus its position in the previous state (m),
-    /// `Δp`, the operator's instantaneous motion.
-    pub delta_p: Vec3,
+    /// Informative: the part's position minus its position in the previous
+    /// state (m), as the device measured it. Validated, not planned on.
+    #[serde(default)]
+    pub delta_p: Option<Vec3>,
 }
 
 impl DeviceState {
@@ -103,7 +63,7 @@ impl DeviceState {
             force: [0.0; 3],
             torque: [0.0; 3],
             contact: None,
-            delta_p: [0.0; 3],
+            delta_p: None,
         }
     }
 }
@@ -138,7 +98,12 @@ pub struct Feedback {
     /// The guidance torque (N·m) to add, about the part's origin.
     pub torque: Vec3,
     pub mode: Mode,
-    /// The contact sampling ellipse, while the planner samples in contact.
+    /// The contact plane the planner samples on, whenever `mode` is
+    /// [`Mode::Contact`] (either shooter).
+    pub plane: Option<ContactPlane>,
+    /// The H-RRT-C sampling ellipse on that plane, whenever `mode` is
+    /// [`Mode::Contact`] and the shooter is `hrrtc`; the same ellipse the
+    /// planner draws in.
     pub ellipse: Option<Ellipse>,
 }
 
@@ -154,8 +119,9 @@ pub enum Mode {
     /// Planning from random samples and the operator's configuration, in the
     /// proportion set by α.
     Operator,
-    /// The part touches an obstacle and the planner samples around the
-    /// contact, inside [`Feedback::ellipse`].
+    /// The part touches an obstacle and the planner samples contact
+    /// configurations on [`Feedback::plane`]: inside [`Feedback::ellipse`]
+    /// with the `hrrtc` shooter, anywhere within the bounds with `irrtc`.
     Contact,
     /// A solution exists; the feedback force pulls the part along it.
     Guiding,
@@ -163,24 +129,45 @@ pub enum Mode {
     Paused,
 }
 
-/// The region where the planner samples contact configurations: an ellipse
-/// on the contact plane, centred at the contact point (paper, section II.C).
+/// The plane the planner samples contact configurations on: through the
+/// contact point, with the normal of the surface first touched (paper,
+/// section III) and the plane's reference tangent `t_c`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactPlane {
+    /// The part's current contact point, on the plane (m).
+    pub point: Vec3,
+    /// `n_c`, unit, out of the obstacle (towards the part).
+    pub normal: Vec3,
+    /// `t_c`, unit, in the plane: the world x axis made orthogonal to
+    /// `normal` (Gram–Schmidt), or the y axis when `|normal.x| ≥ 0.9`.
+    pub tangent: Vec3,
+}
+
+/// The region where the H-RRT-C planner samples contact configurations: an
+/// ellipse on the contact plane, centred at the contact point (paper,
+/// section II.C, Algorithm 1 and equations 1–3).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ellipse {
     /// The contact point (m).
     pub center: Vec3,
-    /// The contact plane's normal, unit, out of the obstacle.
+    /// The contact plane's normal `n_c`, unit, out of the obstacle.
     pub normal: Vec3,
-    /// The direction of the major axis, unit, in the contact plane: along
-    /// `Δp` projected on the plane when the operator slides.
+    /// The plane's reference tangent `t_c` (as in [`ContactPlane`]).
+    pub tangent: Vec3,
+    /// The direction of the major axis, unit, in the contact plane:
+    /// `cos θ · tangent + sin θ · (normal × tangent)`.
     pub major_axis: Vec3,
     /// Half the major axis (m), `b_a` scaled to the area.
     pub semi_major: f64,
     /// Half the minor axis (m), `s_a` scaled to the area; ≤ `semi_major`.
     pub semi_minor: f64,
-    /// The angle θ between the major axis and the contact plane's reference
-    /// tangent (rad, in [-π, π]).
+    /// θ (rad, in [-π, π]): the angle from `tangent` to `major_axis`,
+    /// positive counter-clockwise about `normal` (right-hand rule).
     pub theta: f64,
+    /// φ (rad, in [0, 1]): the angle between the operator's force and the
+    /// normal taken towards the surface (equation 1), capped at 1 rad;
+    /// `semi_major / semi_minor = exp(4φ)` (equation 2).
+    pub phi: f64,
     /// The area π · semi_major · semi_minor (m²), which grows with ‖f_u‖.
     pub area: f64,
 }
@@ -192,13 +179,16 @@ pub struct Status {
     /// When the status was taken (s, the daemon's monotonic clock).
     pub t: f64,
     pub state: PlannerState,
-    /// Planner iterations (samples drawn) since the last start from scratch.
+    /// Planner iterations since the last start from scratch: the samples
+    /// drawn from the three sources plus the idle iterations
+    /// ([`Sources::unchanged`]).
     pub iterations: u64,
     /// Iterations per second over the last status period.
     pub iterations_per_s: f64,
     /// Roadmap nodes.
     pub nodes: u64,
-    /// Roadmap edges.
+    /// Roadmap edges, undirected (as the roadmap deltas carry them; the
+    /// paper's tables count each twice).
     pub edges: u64,
     /// Connected components of the roadmap.
     pub components: u64,
@@ -254,6 +244,9 @@ pub struct Sources {
     pub operator: SourceCounts,
     /// The contact shooter (HapticSampling, in contact).
     pub contact: SourceCounts,
+    /// Human-mode iterations that drew nothing, because `q_device` had not
+    /// moved by the edge-validation step since the last one drawn.
+    pub unchanged: u64,
 }
 
 /// What became of one source's samples.
@@ -347,7 +340,7 @@ pub struct Path {
     pub time_s: f64,
 }
 
-/// Any stream message, as [`crate::decode_event`] returns it.
+/// Any stream message, as [`decode_event`] returns it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
     Device(DeviceState),
@@ -355,6 +348,19 @@ pub enum Event {
     Status(Status),
     Roadmap(RoadmapDelta),
     Path(Path),
+}
+
+/// Decodes a multipart stream message on any topic, as a client that
+/// subscribes to everything the daemon publishes does.
+pub fn decode_event<F: AsRef<[u8]>>(frames: &[F]) -> Result<Event, DecodeError> {
+    let (topic, payload) = split_frames(frames)?;
+    Ok(match topic {
+        Topic::Device => Event::Device(decode(payload)?),
+        Topic::Feedback => Event::Feedback(decode(payload)?),
+        Topic::Status => Event::Status(decode(payload)?),
+        Topic::Roadmap => Event::Roadmap(decode(payload)?),
+        Topic::Path => Event::Path(decode(payload)?),
+    })
 }
 
 fn validate_device_state(s: &DeviceState) -> Result<(), Invalid> {
@@ -377,7 +383,28 @@ fn validate_device_state(s: &DeviceState) -> Result<(), Invalid> {
         check::unit_vector("contact.normal", &c.normal)?;
         check::in_range("contact.depth", c.depth, 0.0, check::MAX_COORDINATE_M)?;
     }
-    check::position("delta_p", &s.delta_p)
+    match &s.delta_p {
+        Some(d) => check::position("delta_p", d),
+        None => Ok(()),
+    }
+}
+
+/// A unit normal and a unit direction perpendicular to it.
+fn normal_and_axis(
+    field: &str,
+    normal: &Vec3,
+    axis_name: &str,
+    axis: &Vec3,
+) -> Result<(), Invalid> {
+    check::unit_vector(&format!("{field}.normal"), normal)?;
+    check::unit_vector(&format!("{field}.{axis_name}"), axis)?;
+    if check::dot(normal, axis).abs() > check::UNIT_VECTOR_TOLERANCE {
+        return Err(invalid(
+            format!("{field}.{axis_name}"),
+            Problem::Inconsistent("not perpendicular to the normal"),
+        ));
+    }
+    Ok(())
 }
 
 fn validate_feedback(f: &Feedback) -> Result<(), Invalid> {
@@ -385,16 +412,14 @@ fn validate_feedback(f: &Feedback) -> Result<(), Invalid> {
     check::non_negative("device_t", f.device_t)?;
     check::vector("force", &f.force, check::MAX_FORCE_N)?;
     check::vector("torque", &f.torque, check::MAX_TORQUE_NM)?;
+    if let Some(p) = &f.plane {
+        check::position("plane.point", &p.point)?;
+        normal_and_axis("plane", &p.normal, "tangent", &p.tangent)?;
+    }
     if let Some(e) = &f.ellipse {
         check::position("ellipse.center", &e.center)?;
-        check::unit_vector("ellipse.normal", &e.normal)?;
-        check::unit_vector("ellipse.major_axis", &e.major_axis)?;
-        if check::dot(&e.normal, &e.major_axis).abs() > check::UNIT_VECTOR_TOLERANCE {
-            return Err(invalid(
-                "ellipse.major_axis",
-                Problem::Inconsistent("not perpendicular to the normal"),
-            ));
-        }
+        normal_and_axis("ellipse", &e.normal, "tangent", &e.tangent)?;
+        normal_and_axis("ellipse", &e.normal, "major_axis", &e.major_axis)?;
         check::in_range(
             "ellipse.semi_major",
             e.semi_major,
@@ -408,6 +433,7 @@ fn validate_feedback(f: &Feedback) -> Result<(), Invalid> {
             -std::f64::consts::PI,
             std::f64::consts::PI,
         )?;
+        check::in_range("ellipse.phi", e.phi, 0.0, std::f64::consts::FRAC_PI_2)?;
         check::non_negative("ellipse.area", e.area)?;
     }
     Ok(())
@@ -485,8 +511,9 @@ mod tests {
 
     #[test]
     fn topics_parse_exactly_and_none_is_a_prefix_of_another() {
+        let parse = |frame: &[u8]| split_frames(&[frame, b""]).map(|(t, _)| t);
         for t in Topic::ALL {
-            assert_eq!(Topic::parse(t.as_bytes()), Ok(t));
+            assert_eq!(parse(t.as_bytes()), Ok(t));
             for u in Topic::ALL {
                 assert!(
                     t == u || !u.as_bytes().starts_with(t.as_bytes()),
@@ -495,11 +522,11 @@ mod tests {
             }
         }
         assert!(matches!(
-            Topic::parse(b"devices"),
+            parse(b"devices"),
             Err(DecodeError::UnknownTopic { topic }) if topic == "devices"
         ));
         assert!(matches!(
-            Topic::parse(&[0xff, 0xfe]),
+            parse(&[0xff, 0xfe]),
             Err(DecodeError::UnknownTopic { .. })
         ));
     }

@@ -57,22 +57,44 @@ pub enum Problem {
     NotFinite,
     #[error("not of unit length (norm {norm}, tolerance {tolerance})")]
     NotUnit { norm: f64, tolerance: f64 },
-    #[error("magnitude {value} is over the limit {max}")]
+    #[error("magnitude {} is over the limit {}", Short(*.value), Short(*.max))]
     TooLarge { value: f64, max: f64 },
-    #[error("{value} is outside [{min}, {max}]")]
+    #[error("{} is outside [{}, {}]", Short(*.value), Short(*.min), Short(*.max))]
     OutOfRange { value: f64, min: f64, max: f64 },
+    #[error("{} is negative", Short(*.value))]
+    Negative { value: f64 },
     #[error("{len} long, over the limit {max}")]
     TooLong { len: usize, max: usize },
     #[error("empty")]
     Empty,
+    #[error("{found:?} is not one of {expected:?}")]
+    NotOneOf {
+        found: String,
+        expected: &'static [&'static str],
+    },
     #[error("node index {index} is not below {limit}, the node count after this delta")]
     NoSuchNode { index: u64, limit: u64 },
     #[error("an edge from a node to itself")]
     SelfLoop,
-    #[error("frame {found:?} is not \"scene\", the only frame of protocol version 1")]
+    #[error("frame {found:?} is not \"scene\", the only frame of the protocol")]
     UnknownFrame { found: String },
     #[error("{0}")]
     Inconsistent(&'static str),
+}
+
+/// A number as a person reads it in an error message: plain for everyday
+/// magnitudes, with an exponent otherwise (never 300 digits).
+struct Short(f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
 }
 
 pub(crate) fn invalid(field: impl Into<String>, problem: Problem) -> Invalid {
@@ -101,7 +123,12 @@ pub(crate) fn in_range(field: &str, x: f64, min: f64, max: f64) -> Result<(), In
 
 /// Finite and not negative (times, lengths, rates).
 pub(crate) fn non_negative(field: &str, x: f64) -> Result<(), Invalid> {
-    in_range(field, x, 0.0, f64::MAX)
+    finite(field, x)?;
+    if x >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, Problem::Negative { value: x }))
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -171,4 +198,23 @@ pub(crate) fn count(field: &str, len: usize, max: usize) -> Result<(), Invalid> 
 /// The dot product of two vectors, for perpendicularity checks.
 pub(crate) fn dot(a: &Vec3, b: &Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_print_numbers_short() {
+        let e = in_range("ellipse_gain", 0.0, 1e-9, 1e3)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "ellipse_gain: 0 is outside [1e-9, 1000]");
+        let e = non_negative("t", -1.0).unwrap_err().to_string();
+        assert_eq!(e, "t: -1 is negative");
+        let e = vector("force", &[3e30, 0.0, 0.0], MAX_FORCE_N)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "force: magnitude 3e30 is over the limit 1000");
+    }
 }

@@ -337,12 +337,12 @@ fn nan_and_infinity_are_invalid_wherever_they_are() {
         ("contact.depth", |s| {
             s.contact.as_mut().unwrap().depth = f64::NAN
         }),
-        ("delta_p", |s| s.delta_p[1] = f64::NAN),
+        ("delta_p", |s| s.delta_p = Some([0.0, f64::NAN, 0.0])),
     ];
     for (field, spoil) in cases {
         let mut s = device_state_contact();
         spoil(&mut s);
-        let (f, problem) = invalid_field(decode(&raw(1, &s)));
+        let (f, problem) = invalid_field(decode(&raw(PROTOCOL_VERSION, &s)));
         assert_eq!((f.as_str(), problem), (field, Problem::NotFinite));
         assert!(
             matches!(encode(&s), Err(EncodeError::Invalid { .. })),
@@ -357,7 +357,7 @@ fn a_quaternion_must_be_unit_within_the_documented_tolerance() {
     let scaled = |k: f64| {
         let mut s = device_state_contact();
         s.pose.orientation = TURNED.map(|c| c * k);
-        decode::<DeviceState>(&raw(1, &s))
+        decode::<DeviceState>(&raw(PROTOCOL_VERSION, &s))
     };
     assert!(scaled(1.0 + 0.9 * TOL).is_ok());
     assert!(scaled(1.0 - 0.9 * TOL).is_ok());
@@ -371,7 +371,10 @@ fn a_quaternion_must_be_unit_within_the_documented_tolerance() {
     }
     let mut s = device_state_contact();
     s.contact.as_mut().unwrap().normal = [-2.0, 0.0, 0.0];
-    assert_eq!(invalid_field(decode(&raw(1, &s))).0, "contact.normal");
+    assert_eq!(
+        invalid_field(decode(&raw(PROTOCOL_VERSION, &s))).0,
+        "contact.normal"
+    );
 }
 
 #[test]
@@ -383,12 +386,12 @@ fn magnitudes_beyond_the_sanity_bounds_are_invalid() {
         ("pose.position", |s| {
             s.pose.position = [MAX_COORDINATE_M, 0.0, 1.0]
         }),
-        ("delta_p", |s| s.delta_p = [0.0, 1e300, 1e300]),
+        ("delta_p", |s| s.delta_p = Some([0.0, 1e300, 1e300])),
     ];
     for (field, spoil) in cases {
         let mut s = device_state_contact();
         spoil(&mut s);
-        let (f, problem) = invalid_field(decode(&raw(1, &s)));
+        let (f, problem) = invalid_field(decode(&raw(PROTOCOL_VERSION, &s)));
         assert_eq!(f, field);
         assert!(
             matches!(problem, Problem::TooLarge { .. }),
@@ -397,9 +400,9 @@ fn magnitudes_beyond_the_sanity_bounds_are_invalid() {
     }
     let mut s = device_state_contact();
     s.force = [0.99 * MAX_FORCE_N, 0.0, 0.0];
-    assert!(decode::<DeviceState>(&raw(1, &s)).is_ok());
+    assert!(decode::<DeviceState>(&raw(PROTOCOL_VERSION, &s)).is_ok());
     s.contact.as_mut().unwrap().depth = -0.001;
-    let (f, problem) = invalid_field(decode(&raw(1, &s)));
+    let (f, problem) = invalid_field(decode(&raw(PROTOCOL_VERSION, &s)));
     assert_eq!(f, "contact.depth");
     assert!(matches!(problem, Problem::OutOfRange { .. }));
 }
@@ -420,12 +423,13 @@ fn a_device_state_in_another_frame_is_invalid() {
 fn a_wrong_missing_or_mistyped_version_is_bad_version() {
     let mut v = device_json();
     for (version, found) in [
-        (json!(2), Some(2)),
+        (json!(1), Some(1)),
+        (json!(3), Some(3)),
         (json!(0), Some(0)),
         (json!(65537), Some(65537)),
         (json!(-1), None),
-        (json!("1"), None),
-        (json!(1.0), None),
+        (json!("2"), None),
+        (json!(2.0), None),
         (Value::Null, None),
     ] {
         v["v"] = version.clone();
@@ -443,8 +447,8 @@ fn a_wrong_missing_or_mistyped_version_is_bad_version() {
     // A message of another version may look like anything: the version is
     // judged before the fields.
     assert_eq!(
-        decode::<DeviceState>(&pack(&json!({"v": 2, "state": [1, 2, 3]}))),
-        Err(DecodeError::BadVersion { found: Some(2) })
+        decode::<DeviceState>(&pack(&json!({"v": 3, "state": [1, 2, 3]}))),
+        Err(DecodeError::BadVersion { found: Some(3) })
     );
 }
 
@@ -540,29 +544,37 @@ fn rejected(value: Value) -> Rejection {
 fn every_broken_request_gets_the_error_code_that_says_why() {
     let cases = [
         (
-            json!({"v": 1, "id": 3, "cmd": "launch"}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "launch"}),
             Some(3),
             ErrorCode::UnknownCommand,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": 7}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": 7}),
             Some(3),
             ErrorCode::BadRequest,
         ),
-        (json!({"v": 1, "id": 3}), Some(3), ErrorCode::BadRequest),
-        (json!({"v": 1, "cmd": "start"}), None, ErrorCode::BadRequest),
         (
-            json!({"v": 1, "id": "3", "cmd": "start"}),
+            json!({"v": PROTOCOL_VERSION, "id": 3}),
+            Some(3),
+            ErrorCode::BadRequest,
+        ),
+        (
+            json!({"v": PROTOCOL_VERSION, "cmd": "start"}),
             None,
             ErrorCode::BadRequest,
         ),
         (
-            json!({"v": 1, "id": -3, "cmd": "start"}),
+            json!({"v": PROTOCOL_VERSION, "id": "3", "cmd": "start"}),
             None,
             ErrorCode::BadRequest,
         ),
         (
-            json!({"v": 2, "id": 3, "cmd": "start"}),
+            json!({"v": PROTOCOL_VERSION, "id": -3, "cmd": "start"}),
+            None,
+            ErrorCode::BadRequest,
+        ),
+        (
+            json!({"v": 1, "id": 3, "cmd": "start"}),
             Some(3),
             ErrorCode::BadVersion,
         ),
@@ -572,47 +584,57 @@ fn every_broken_request_gets_the_error_code_that_says_why() {
             ErrorCode::BadVersion,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "set_params", "alpah": 0.5}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "alpah": 0.5}),
             Some(3),
             ErrorCode::BadRequest,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "start", "now": true}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "start", "now": true}),
             Some(3),
             ErrorCode::BadRequest,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "set_params", "alpha": "high"}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "alpha": "high"}),
             Some(3),
             ErrorCode::BadRequest,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "set_params", "shooter": "laser"}),
-            Some(3),
-            ErrorCode::BadRequest,
-        ),
-        (
-            json!({"v": 1, "id": 3, "cmd": "hello"}),
-            Some(3),
-            ErrorCode::BadRequest,
-        ),
-        (
-            json!({"v": 1, "id": 3, "cmd": "set_params", "alpha": 1.5}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "shooter": "laser"}),
             Some(3),
             ErrorCode::InvalidParam,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "set_params", "ellipse_gain": 0.0}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "shooter": "HRRTC"}),
             Some(3),
             ErrorCode::InvalidParam,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "set_params", "ellipse_min_area": 0.2, "ellipse_max_area": 0.1}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "shooter": 1}),
+            Some(3),
+            ErrorCode::BadRequest,
+        ),
+        (
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "hello"}),
+            Some(3),
+            ErrorCode::BadRequest,
+        ),
+        (
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "alpha": 1.5}),
             Some(3),
             ErrorCode::InvalidParam,
         ),
         (
-            json!({"v": 1, "id": 3, "cmd": "load_scene", "path": ""}),
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "ellipse_gain": 0.0}),
+            Some(3),
+            ErrorCode::InvalidParam,
+        ),
+        (
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "ellipse_min_area": 0.2, "ellipse_max_area": 0.1}),
+            Some(3),
+            ErrorCode::InvalidParam,
+        ),
+        (
+            json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "load_scene", "path": ""}),
             Some(3),
             ErrorCode::InvalidParam,
         ),
@@ -634,9 +656,9 @@ fn every_broken_request_gets_the_error_code_that_says_why() {
 fn a_huge_unknown_command_or_key_still_gets_a_short_reply() {
     let huge = "k".repeat(30_000);
     for value in [
-        json!({"v": 1, "id": 3, "cmd": huge}),
-        json!({"v": 1, "id": 3, "cmd": "start", huge.as_str(): 1}),
-        json!({"v": 1, "id": 3, "cmd": "hello", "client": 7, "x": huge}),
+        json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": huge}),
+        json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "start", huge.as_str(): 1}),
+        json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "hello", "client": 7, "x": huge}),
     ] {
         let reply = rejected(value).reply();
         let Err(e) = &reply.outcome else { panic!() };
@@ -648,7 +670,7 @@ fn a_huge_unknown_command_or_key_still_gets_a_short_reply() {
 #[test]
 fn set_params_accepts_any_subset_and_nil_means_unchanged() {
     let r = decode_request(&pack(
-        &json!({"v": 1, "id": 3, "cmd": "set_params", "seed": 9, "alpha": null}),
+        &json!({"v": PROTOCOL_VERSION, "id": 3, "cmd": "set_params", "seed": 9, "alpha": null}),
     ))
     .unwrap();
     assert_eq!(
@@ -660,7 +682,7 @@ fn set_params_accepts_any_subset_and_nil_means_unchanged() {
     );
     // Integers where reals are expected, as a Python client writes them.
     let r = decode_request(&pack(
-        &json!({"v": 1, "id": 4, "cmd": "set_params", "alpha": 1, "ellipse_min_area": 0}),
+        &json!({"v": PROTOCOL_VERSION, "id": 4, "cmd": "set_params", "alpha": 1, "ellipse_min_area": 0}),
     ))
     .unwrap();
     assert_eq!(
@@ -832,11 +854,11 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
 #[test]
 fn a_reply_with_ok_and_error_that_disagree_is_undecodable() {
     for value in [
-        json!({"v": 1, "id": 1, "ok": true, "cmd": "start", "error": null, "result": null}),
-        json!({"v": 1, "id": 1, "ok": false, "cmd": null, "error": null, "result": null}),
-        json!({"v": 1, "id": 1, "ok": true, "cmd": null, "error": null, "result": {}}),
-        json!({"v": 1, "id": 1, "ok": true, "cmd": "launch", "error": null, "result": {}}),
-        json!({"v": 1, "id": 1, "ok": true, "cmd": "get_status", "error": null, "result": {}}),
+        json!({"v": PROTOCOL_VERSION, "id": 1, "ok": true, "cmd": "start", "error": null, "result": null}),
+        json!({"v": PROTOCOL_VERSION, "id": 1, "ok": false, "cmd": null, "error": null, "result": null}),
+        json!({"v": PROTOCOL_VERSION, "id": 1, "ok": true, "cmd": null, "error": null, "result": {}}),
+        json!({"v": PROTOCOL_VERSION, "id": 1, "ok": true, "cmd": "launch", "error": null, "result": {}}),
+        json!({"v": PROTOCOL_VERSION, "id": 1, "ok": true, "cmd": "get_status", "error": null, "result": {}}),
     ] {
         assert!(
             matches!(

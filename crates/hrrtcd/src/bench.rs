@@ -12,11 +12,10 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context as _};
 use hrrtc_core::planner::{InteractivePlanner, Planner};
 use hrrtc_core::scene::Scene;
-use hrrtc_proto::{
-    decode, decode_stream, encode, encode_stream, Command, DeviceState, Feedback, Reply, Request,
-    Response,
-};
-use hrrtcd::convert::pose_from_config;
+use hrrtc_core::stats::quantile;
+use hrrtc_link::convert::pose_from_config;
+use hrrtc_link::{ControlClient, DevicePublisher};
+use hrrtc_proto::{decode_stream, Command, Feedback, Response};
 use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams};
 
 #[derive(clap::Args)]
@@ -62,18 +61,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     let e = daemon.endpoints().clone();
     let ctx = zmq::Context::new();
-    let device = ctx.socket(zmq::PUB)?;
-    device.set_linger(0)?;
-    device.connect(&e.device)?;
+    let mut device = DevicePublisher::connect(&ctx, &e.device)?;
     let watch = ctx.socket(zmq::SUB)?;
     watch.set_linger(0)?;
     watch.set_rcvtimeo(100)?;
     watch.set_subscribe(b"feedback")?;
     watch.connect(&e.publish)?;
-    let control = ctx.socket(zmq::REQ)?;
-    control.set_linger(0)?;
-    control.set_rcvtimeo(5000)?;
-    control.connect(&e.control)?;
+    let mut control = ControlClient::connect(&ctx, &e.control, Duration::from_secs(5))?;
 
     let epoch = Instant::now();
     let rtts = Arc::new(Mutex::new(Vec::<f64>::new()));
@@ -101,43 +95,36 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
     };
     let pose = pose_from_config(&scene.start);
-    let mut seq = 0u64;
-    let send = |seq: &mut u64| -> anyhow::Result<()> {
-        let state = DeviceState::resting(*seq, epoch.elapsed().as_secs_f64(), pose);
-        let [topic, payload] = encode_stream(&state)?;
-        device.send(topic, zmq::SNDMORE)?;
-        device.send(payload, 0)?;
-        *seq += 1;
-        Ok(())
-    };
+    let mut send = || device.send_resting(epoch.elapsed().as_secs_f64(), pose);
     // Until an answer comes back, both PUB/SUB connections are up.
     let warm = Instant::now();
     while answers.load(Ordering::Relaxed) == 0 {
         if warm.elapsed() > Duration::from_secs(10) {
             bail!("the daemon never saw a device state");
         }
-        send(&mut seq)?;
+        send()?;
         std::thread::sleep(Duration::from_millis(10));
     }
     let before = daemon.status();
-    request(&control, 1, Command::Start)?;
+    control.request(Command::Start)?;
     measuring.store(true, Ordering::Release);
-    let first_seq = seq;
+    let first_seq = send()?;
     let period = Duration::from_secs_f64(1.0 / args.rate);
     let t0 = Instant::now();
     let mut next = t0;
+    let mut last_seq = first_seq;
     while t0.elapsed() < run_for {
-        send(&mut seq)?;
+        last_seq = send()?;
         next += period;
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
     }
-    let sent = seq - first_seq;
+    let sent = last_seq - first_seq + 1;
     // Let the last answers arrive, then stop listening.
     std::thread::sleep(Duration::from_millis(200));
     measuring.store(false, Ordering::Release);
-    let status = match request(&control, 2, Command::GetStatus)? {
+    let status = match control.request(Command::GetStatus)? {
         Response::GetStatus(s) => s,
         _ => bail!("get_status answered with something else"),
     };
@@ -149,12 +136,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let mut rtts = rtts.lock().map(|r| r.clone()).unwrap_or_default();
     rtts.sort_by(f64::total_cmp);
-    let pct = |p: f64| -> f64 {
-        if rtts.is_empty() {
-            return f64::NAN;
-        }
-        rtts[((rtts.len() - 1) as f64 * p).round() as usize] * 1e6
-    };
+    let pct = |p: f64| quantile(&rtts, p) * 1e6;
     let with_network = status.iterations as f64 / status.elapsed_s.max(1e-9);
     let received_states = status.device_states - before.device_states;
     let r = Report {
@@ -235,14 +217,4 @@ fn alone(scene: &Scene, params: &PlannerParams, run_for: Duration) -> anyhow::Re
         planner.step();
     }
     Ok(planner.base().iterations as f64 / started.elapsed().as_secs_f64())
-}
-
-fn request(control: &zmq::Socket, id: u64, command: Command) -> anyhow::Result<Response> {
-    control.send(encode(&Request { id, command })?, 0)?;
-    let bytes = control.recv_bytes(0).context("no reply from the daemon")?;
-    let reply: Reply = decode(&bytes)?;
-    match reply.outcome {
-        Ok(r) => Ok(r),
-        Err(e) => bail!("{}: {}", e.code, e.message),
-    }
 }

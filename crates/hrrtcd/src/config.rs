@@ -8,10 +8,12 @@ use std::time::Duration;
 
 use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
 use hrrtc_core::haptic_sampling::EllipseParams;
+use hrrtc_core::operator::DEFAULT_CONTACT_THRESHOLD;
 use hrrtc_core::planner::{InteractiveSettings, PlannerSettings};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::Real;
-use hrrtc_proto::{Params, Shooter};
+use hrrtc_link::convert::wide;
+use hrrtc_proto::{ContactRule, ParamValues, Params, Shooter};
 use serde::{Deserialize, Serialize};
 
 /// The three endpoints the daemon binds. A port of `*` (e.g.
@@ -100,9 +102,7 @@ impl PlannerParams {
     /// The ranges of PROTOCOL.md section 10, for values from flags or files.
     pub fn check(&self) -> Result<(), String> {
         let pos = |x: f64| x.is_finite() && x > 0.0;
-        if !(0.0..=1.0).contains(&self.alpha) {
-            return Err(format!("alpha must lie in [0, 1], got {}", self.alpha));
-        }
+        hrrtc_core::planner::check_alpha(self.alpha).map_err(|e| e.to_string())?;
         if !pos(self.ellipse_gain) {
             return Err(format!(
                 "ellipse_gain must be > 0, got {}",
@@ -152,11 +152,32 @@ impl PlannerParams {
         InteractiveSettings {
             alpha: self.alpha,
             shooter: self.shooter_kind(),
-            shooter_params: ShooterParams {
-                ellipse: self.ellipse(),
-                ..ShooterParams::default()
-            },
+            shooter_params: ShooterParams::default(),
+            ellipse: self.ellipse(),
             device_min_motion: None,
+        }
+    }
+
+    /// Every parameter's value, as `get_params` returns them: these, then
+    /// the fixed ones of the core's defaults and the scene's δ.
+    pub fn values(&self, scene: Option<&Scene>) -> ParamValues {
+        let e = self.ellipse();
+        let shooter = ShooterParams::default();
+        ParamValues {
+            alpha: self.alpha,
+            ellipse_gain: self.ellipse_gain,
+            ellipse_min_area: self.ellipse_min_area,
+            ellipse_max_area: self.ellipse_max_area,
+            contact: self.contact,
+            shooter: self.shooter,
+            seed: self.seed,
+            ellipse_max_phi: wide(e.max_phi),
+            contact_threshold: wide(DEFAULT_CONTACT_THRESHOLD),
+            contact_band: wide(shooter.tolerance),
+            contact_rule: ContactRule::FollowSurfaces,
+            resolution: scene.map(|s| wide(self.planner(s).resolution)),
+            yaw_spread: wide(shooter.yaw_spread),
+            tilt_spread: wide(shooter.tilt_spread),
         }
     }
 

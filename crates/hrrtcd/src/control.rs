@@ -20,10 +20,12 @@ use hrrtc_proto::{
     PROTOCOL_VERSION,
 };
 
-use crate::droplog::DropLog;
+use hrrtc_link::socket;
+use hrrtc_link::DropLog;
+
 use crate::planner::{Ack, Command, Order};
 use crate::shared::{SceneCtx, Shared};
-use crate::transport;
+use crate::MAX_PARTS;
 
 const TICK: Duration = Duration::from_millis(20);
 
@@ -43,10 +45,10 @@ impl Control {
     pub fn run(self) {
         let mut log = DropLog::new("control");
         while !self.shared.stopping() {
-            if !transport::readable(&self.socket, TICK) {
+            if !socket::readable(&self.socket, TICK) {
                 continue;
             }
-            let received = match transport::recv(&self.socket) {
+            let received = match socket::recv(&self.socket, MAX_PARTS) {
                 Ok(Some(r)) => r,
                 Ok(None) => continue,
                 Err(e) => {
@@ -131,6 +133,13 @@ impl Control {
                         .map(|()| Response::SetParams),
                     Err(why) => Err((ErrorCode::InvalidParam, why)),
                 }
+            }
+            Request::GetParams => {
+                let params = crate::latest::lock(&self.shared.params).clone();
+                let scene = self.shared.scene();
+                Ok(Response::GetParams(
+                    params.values(scene.as_ref().map(|c| c.scene.as_ref())),
+                ))
             }
             Request::Start => self.order(Command::Start).map(|()| Response::Start),
             Request::Pause => self.order(Command::Pause).map(|()| Response::Pause),

@@ -20,7 +20,8 @@ use crate::operator::OperatorThread;
 use crate::planner::PlannerThread;
 use crate::publisher::{PublishCounters, Publisher};
 use crate::shared::{SceneCtx, Shared};
-use crate::{transport, DaemonError};
+use crate::DaemonError;
+use hrrtc_link::socket::{self, SocketOptions};
 
 /// Receive queue of the device socket (messages): the DeviceThread drains it
 /// to the newest, so this only bounds memory under a flood.
@@ -63,17 +64,20 @@ impl Daemon {
         let ctx = zmq::Context::new();
         let max = config.max_transport_frame;
         let e = &config.endpoints;
-        let (device, device_at) = transport::bind(&ctx, zmq::SUB, &e.device, max, DEVICE_QUEUE)?;
+        let options = |queue| SocketOptions {
+            max_message: max,
+            queue,
+            immediate: false,
+        };
+        let (device, device_at) = socket::bind(&ctx, zmq::SUB, &e.device, &options(DEVICE_QUEUE))?;
         device
             .set_subscribe(hrrtc_proto::Topic::Device.as_bytes())
-            .map_err(|source| DaemonError::Bind {
-                endpoint: e.device.clone(),
-                source,
-            })?;
+            .map_err(hrrtc_link::socket_error("cannot subscribe on", &e.device))
+            .map_err(DaemonError::Link)?;
         let (publish, publish_at) =
-            transport::bind(&ctx, zmq::PUB, &e.publish, max, PUBLISH_QUEUE)?;
+            socket::bind(&ctx, zmq::PUB, &e.publish, &options(PUBLISH_QUEUE))?;
         let (control, control_at) =
-            transport::bind(&ctx, zmq::ROUTER, &e.control, max, CONTROL_QUEUE)?;
+            socket::bind(&ctx, zmq::ROUTER, &e.control, &options(CONTROL_QUEUE))?;
         let endpoints = Endpoints {
             device: device_at,
             publish: publish_at,

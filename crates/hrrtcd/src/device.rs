@@ -7,12 +7,13 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use hrrtc_proto::{decode_stream, seq_gap, DecodeError, DeviceState, Invalid, Problem};
+use hrrtc_link::socket::{self, Received};
+use hrrtc_link::DropLog;
+use hrrtc_proto::{decode_stream, peek_seq, seq_gap, DecodeError, DeviceState, Invalid, Problem};
 
-use crate::droplog::DropLog;
 use crate::latest::{lock, Latest};
 use crate::shared::Shared;
-use crate::transport;
+use crate::MAX_PARTS;
 
 /// A device state and when it was read.
 pub struct Arrival {
@@ -31,12 +32,12 @@ pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) 
     let mut log = DropLog::new("device");
     let mut previous_seq = None;
     while !shared.stopping() {
-        if !transport::readable(&socket, TICK) {
+        if !socket::readable(&socket, TICK) {
             continue;
         }
         let mut newest = None;
         for _ in 0..MAX_DRAIN {
-            let received = match transport::recv(&socket) {
+            let received = match socket::recv(&socket, MAX_PARTS) {
                 Ok(Some(r)) => r,
                 Ok(None) => break,
                 Err(e) => {
@@ -44,17 +45,23 @@ pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) 
                     break;
                 }
             };
-            match accept(&shared, &received) {
+            let (accepted, seq) = accept(&shared, &received);
+            // A state that arrived, refused or not, is not missing from the
+            // sequence: gaps count only states that never came.
+            let gap = seq.map_or(0, |s| {
+                let gap = seq_gap(previous_seq, s);
+                previous_seq = Some(s);
+                gap
+            });
+            let mut c = lock(&shared.device);
+            c.dropped.seq_gaps = c.dropped.seq_gaps.saturating_add(gap);
+            match accepted {
                 Ok(state) => {
-                    let gap = seq_gap(previous_seq, state.seq);
-                    previous_seq = Some(state.seq);
-                    let mut c = lock(&shared.device);
-                    c.dropped.seq_gaps = c.dropped.seq_gaps.saturating_add(gap);
                     c.device_states += 1;
                     newest = Some(state);
                 }
                 Err(e) => {
-                    lock(&shared.device).dropped.count(&e);
+                    c.dropped.count(&e);
                     log.refused(&e);
                 }
             }
@@ -68,28 +75,47 @@ pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) 
     }
 }
 
-/// The checks of PROTOCOL.md section 11, then the scene's bounds.
-fn accept(shared: &Shared, r: &transport::Received) -> Result<DeviceState, DecodeError> {
-    if r.parts != r.frames.len() {
-        return Err(DecodeError::Undecodable {
+/// The checks of PROTOCOL.md section 11, then the scene's bounds; and the
+/// message's `seq` when it can be read, refused or not.
+fn accept(shared: &Shared, r: &Received) -> (Result<DeviceState, DecodeError>, Option<u64>) {
+    if !r.complete() {
+        let e = DecodeError::Undecodable {
             kind: "multipart message",
             reason: format!("{} frames, expected 2 (topic, payload)", r.parts),
-        });
+        };
+        return (Err(e), None);
     }
-    let state: DeviceState = decode_stream(&r.frames)?;
+    match check(shared, r) {
+        Ok(state) => {
+            let seq = state.seq;
+            (Ok(state), Some(seq))
+        }
+        Err((e, seq)) => (Err(e), seq),
+    }
+}
+
+fn check(shared: &Shared, r: &Received) -> Result<DeviceState, (DecodeError, Option<u64>)> {
+    let state: DeviceState = decode_stream(&r.frames).map_err(|e| {
+        let seq = match (&e, &r.frames[..]) {
+            (DecodeError::Invalid { .. }, [_, payload]) => peek_seq(payload),
+            _ => None,
+        };
+        (e, seq)
+    })?;
     if let Some(ctx) = shared.scene() {
         for (field, p) in [
             ("pose.position", &state.pose.position),
             ("handle.position", &state.handle.position),
         ] {
             if ctx.far_outside(p) {
-                return Err(DecodeError::Invalid {
+                let e = DecodeError::Invalid {
                     kind: "device state",
                     source: Invalid {
                         field: field.into(),
                         problem: Problem::Inconsistent("far outside the scene's bounds"),
                     },
-                });
+                };
+                return Err((e, Some(state.seq)));
             }
         }
     }

@@ -13,32 +13,35 @@
 //! - [`control`]: the control socket (REQ/REP semantics), one
 //!   structured reply per request.
 //!
-//! Between them: latest-value slots ([`latest`]) where only the newest
+//! Between them: latest-value slots (`latest`) where only the newest
 //! matters, bounded channels that are offered to without blocking elsewhere,
-//! and [`shared`] state for the status. [`transport`] says why the sockets
-//! are libzmq's; [`guidance`] is the spring law that leads the operator
-//! along the solution.
+//! and `shared` state for the status. The sockets are made by `hrrtc-link`,
+//! the same on both ends of the link; [`guidance`] is the spring law that
+//! leads the operator along the solution.
 //!
 //! Embedding: [`Daemon::start`] with a [`DaemonConfig`] returns a
 //! [`DaemonHandle`] to read the status, stop, and [`DaemonHandle::join`].
 
 pub mod config;
-pub mod control;
-pub mod convert;
-pub mod daemon;
-pub mod device;
-mod droplog;
+mod control;
+mod daemon;
+mod device;
 pub mod guidance;
-pub mod latest;
-pub mod operator;
-pub mod planner;
-pub mod publisher;
-pub mod shared;
-pub mod transport;
+mod latest;
+mod operator;
+mod planner;
+mod publisher;
+mod shared;
+
+/// The most frames the daemon keeps of one message: its messages have at
+/// most three (a control request behind its envelope), and a longer one is
+/// read to its end and refused.
+const MAX_PARTS: usize = 8;
 
 use std::path::PathBuf;
 
 pub use config::{DaemonConfig, Endpoints, FileConfig, GuidanceParams, PlannerParams};
+pub use control::SERVER;
 pub use daemon::{Daemon, DaemonHandle, Stopper, Summary};
 
 /// Why a daemon could not start or finish.
@@ -51,11 +54,8 @@ pub enum DaemonError {
         path: PathBuf,
         source: hrrtc_core::scene::SceneError,
     },
-    #[error("cannot bind {endpoint}: {source}")]
-    Bind {
-        endpoint: String,
-        source: zmq::Error,
-    },
+    #[error(transparent)]
+    Link(#[from] hrrtc_link::LinkError),
     #[error("cannot start a thread: {0}")]
     Thread(std::io::Error),
     #[error("cannot write {}: {source}", path.display())]

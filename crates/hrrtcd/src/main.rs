@@ -87,13 +87,7 @@ fn parse_shooter(s: &str) -> Result<Shooter, String> {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    hrrtc_link::logging::init("info");
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -2,9 +2,13 @@
 //! DeviceThread hands on into the core's [`OperatorState`] (q_device, and
 //! in contact the plane, normal, f_u and Δp) at device rate, keeping the
 //! previous state as the contact episode needs, and offers it to the planner
-//! through a latest-value slot. It answers every state with one feedback
-//! message (mode, ellipse, guidance force), and declares the link stale
-//! when states stop coming, which puts the planner in machine mode.
+//! through a latest-value slot. The operator state carries HapticSampling's
+//! ellipse, computed once here: the planner samples it, and the feedback
+//! shows that same ellipse. It answers every state with one feedback message
+//! (mode, contact plane, ellipse, guidance force), the mode being the
+//! planner's own decision ([`hrrtc_core::planner::mode_for`]), and declares
+//! the link stale when states stop coming, which puts the planner in machine
+//! mode.
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -12,13 +16,12 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Sender, TrySendError};
 use hrrtc_core::contact_shooter::ShooterKind;
-use hrrtc_core::haptic_sampling::haptic_ellipse;
 use hrrtc_core::operator::{DeviceReading, OperatorState};
-use hrrtc_core::Real;
-use hrrtc_proto::{Ellipse, Feedback, Link, Message, Mode, PlannerState};
+use hrrtc_core::planner::{self, mode_for};
+use hrrtc_link::convert::{config_from_pose, unit3, vec3, vector, wide};
+use hrrtc_proto::{ContactPlane, Ellipse, Feedback, Link, Message, Mode, PlannerState};
 
 use crate::config::GuidanceParams;
-use crate::convert::{config_from_pose, vec3, vector};
 use crate::device::Arrival;
 use crate::guidance::guidance;
 use crate::latest::{lock, Latest};
@@ -45,7 +48,6 @@ impl OperatorThread {
         let mut generation = u64::MAX;
         let mut scene: Option<Arc<SceneCtx>> = None;
         let mut feedback_seq = 0u64;
-        let mut last_theta: Real = 0.0;
         while !shared.stopping() {
             let Some(arrival) = self.input.wait(&mut seen, TICK) else {
                 let stale = last_arrival.is_some_and(|t| t.elapsed() >= self.stale_after);
@@ -67,27 +69,30 @@ impl OperatorThread {
                 generation = g;
                 scene = shared.scene();
                 previous = None;
-                last_theta = 0.0;
             }
             let state = &arrival.state;
             let reading = DeviceReading {
                 pose: config_from_pose(&state.pose),
                 force: vector(&state.force),
             };
+            let params = lock(&shared.params).clone();
             if let Some(ctx) = &scene {
                 // The pose was validated on arrival, so the update cannot
                 // refuse it; if it did, the previous state stands.
-                if let Ok(op) = OperatorState::update(previous.as_ref(), &reading, &ctx.detector) {
+                let sampling = params.ellipse();
+                if let Ok(op) =
+                    OperatorState::update(previous.as_ref(), &reading, &ctx.detector, &sampling)
+                {
                     previous = Some(op);
                     self.planner.publish(Some(op));
                 }
             }
-            let mut fb = self.feedback(previous.as_ref(), &reading, &mut last_theta);
+            let mut fb = self.feedback(previous.as_ref(), &reading, &params);
             fb.seq = feedback_seq;
             fb.device_seq = state.seq;
             fb.device_t = state.t;
             feedback_seq += 1;
-            match self.out.try_send(Outgoing::Feedback(fb)) {
+            match self.out.try_send(Outgoing::Feedback(Box::new(fb))) {
                 Ok(()) => shared.feedback_sent.fetch_add(1, Ordering::Relaxed),
                 Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
                     shared.feedback_dropped.fetch_add(1, Ordering::Relaxed)
@@ -102,38 +107,40 @@ impl OperatorThread {
         &self,
         op: Option<&OperatorState>,
         reading: &DeviceReading,
-        last_theta: &mut Real,
+        params: &crate::config::PlannerParams,
     ) -> Feedback {
         let shared = &self.shared;
-        let params = lock(&shared.params).clone();
         let kind = params.shooter_kind();
-        let contact = op.and_then(|o| o.contact);
         let mode = match shared.state() {
             PlannerState::Idle => Mode::Idle,
             PlannerState::Paused => Mode::Paused,
             PlannerState::Solved => Mode::Guiding,
-            PlannerState::Running if contact.is_some() && kind != ShooterKind::None => {
-                Mode::Contact
-            }
-            PlannerState::Running if params.alpha >= 1.0 => Mode::Random,
-            PlannerState::Running => Mode::Operator,
+            PlannerState::Running => match mode_for(op, kind, params.alpha) {
+                planner::Mode::Contact => Mode::Contact,
+                planner::Mode::Operator => Mode::Operator,
+                planner::Mode::Random => Mode::Random,
+            },
         };
-        let ellipse = match contact {
-            Some(c) if mode == Mode::Contact && kind == ShooterKind::Hrrtc => {
-                let e = haptic_ellipse(&c, &params.ellipse(), *last_theta);
-                *last_theta = e.theta;
-                Some(Ellipse {
-                    center: vec3(&e.center.coords),
-                    normal: vec3(&e.normal),
-                    major_axis: vec3(&e.major_axis),
-                    semi_major: e.semi_major as f64,
-                    semi_minor: e.semi_minor as f64,
-                    theta: e.theta as f64,
-                    area: e.area() as f64,
-                })
-            }
-            _ => None,
-        };
+        let in_contact = op.filter(|_| mode == Mode::Contact);
+        let plane = in_contact.and_then(|o| o.contact).map(|c| ContactPlane {
+            point: vec3(&c.point.coords),
+            normal: unit3(&c.normal),
+            tangent: unit3(&c.tangent),
+        });
+        let ellipse = in_contact
+            .and_then(|o| o.ellipse)
+            .filter(|_| kind == ShooterKind::Hrrtc)
+            .map(|e| Ellipse {
+                center: vec3(&e.center.coords),
+                normal: unit3(&e.normal),
+                tangent: unit3(&e.tangent),
+                major_axis: unit3(&e.major_axis),
+                semi_major: wide(e.semi_major),
+                semi_minor: wide(e.semi_minor),
+                theta: wide(e.theta),
+                phi: wide(e.phi),
+                area: wide(e.area()),
+            });
         let (force, torque) = match (mode, shared.solution()) {
             (Mode::Guiding, Some(sol)) => guidance(&sol.waypoints, &reading.pose, &self.guidance),
             _ => ([0.0; 3], [0.0; 3]),
@@ -146,6 +153,7 @@ impl OperatorThread {
             force,
             torque,
             mode,
+            plane,
             ellipse,
         };
         // An ellipse rounded out of the protocol's tolerances in f32 is left

@@ -3,8 +3,11 @@
 //! socket. Each iteration it picks up the newest operator state if there is
 //! one, without waiting; it takes commands from the control thread between
 //! iterations; and about every status period it publishes a snapshot of its
-//! counters and the roadmap's new nodes and edges, offered to the publisher
-//! without blocking (a delta the publisher has no room for is sent later).
+//! counters and one roadmap delta of the nodes and edges not yet sent,
+//! offered to the publisher without blocking. One delta per period, within
+//! the protocol's per-message limits, keeps the stream at the documented
+//! 20 Hz whatever the planner's speed: a roadmap that grows faster than a
+//! delta carries is sent over the following periods, in order.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -12,10 +15,11 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, Sender};
 use hrrtc_core::operator::OperatorState;
 use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, SourceCounters};
+use hrrtc_link::convert::{pose_from_config, wide};
+use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
 use hrrtc_proto::{ErrorCode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources};
 
 use crate::config::PlannerParams;
-use crate::convert::pose_from_config;
 use crate::latest::{lock, Latest};
 use crate::publisher::Outgoing;
 use crate::shared::{PlannerSnapshot, SceneCtx, Shared, Solution};
@@ -97,8 +101,9 @@ impl PlannerThread {
                 let ack = self.obey(&mut s, order.command);
                 // The control thread may have given up waiting; nothing to do.
                 let _ = order.ack.send(ack);
-                self.report(&mut s);
-                next_report = Instant::now() + REPORT_EVERY;
+                // Counters at once, so that a status read next sees the
+                // command's effect; the roadmap waits for its period.
+                self.snapshot(&mut s);
             }
             if let Some(op) = self.operator.take(&mut s.operator_seen) {
                 s.operator = op;
@@ -116,11 +121,12 @@ impl PlannerThread {
                 }
             }
             if Instant::now() >= next_report {
-                self.report(&mut s);
+                self.snapshot(&mut s);
+                self.send_delta(&mut s);
                 next_report = Instant::now() + REPORT_EVERY;
             }
         }
-        self.report(&mut s);
+        self.snapshot(&mut s);
     }
 
     fn obey(&self, s: &mut State, command: Command) -> Ack {
@@ -148,7 +154,7 @@ impl PlannerThread {
                     let mut fresh = InteractivePlanner::new(scene, settings, p.interactive())
                         .map_err(|e| (ErrorCode::InvalidParam, e.to_string()))?;
                     std::mem::swap(fresh.base_mut(), run.planner.base_mut());
-                    add_counters(&mut run.carried, run.planner.counters());
+                    run.carried += *run.planner.counters();
                     fresh.set_operator_state(s.operator);
                     run.planner = fresh;
                 }
@@ -244,17 +250,21 @@ impl PlannerThread {
         let base = run.planner.base_mut();
         let path = base.optimized_path();
         let solution = path.and_then(|p| {
-            let length = p.length(&base.validator) as f64;
+            let length = wide(p.length(&base.validator));
             let wire = Path {
                 waypoints: p.waypoints.iter().map(pose_from_config).collect(),
                 length,
                 time_s,
             };
-            match hrrtc_proto::encode(&wire) {
-                Ok(_) => Some(Solution {
-                    path: wire,
-                    waypoints: p.waypoints,
-                }),
+            // Encoded once: the publisher sends these frames as they are.
+            match hrrtc_proto::encode_stream(&wire) {
+                Ok(frames) => Some((
+                    Solution {
+                        path: wire,
+                        waypoints: p.waypoints,
+                    },
+                    frames,
+                )),
                 Err(e) => {
                     tracing::error!("the solution cannot be sent: {e}");
                     None
@@ -267,23 +277,24 @@ impl PlannerThread {
             nodes = base.roadmap.node_count(),
             "solved"
         );
-        if let Some(sol) = solution {
-            self.offer(Outgoing::Path(sol.path.clone()));
+        if let Some((sol, frames)) = solution {
+            self.offer(Outgoing::Encoded(frames));
             self.shared.set_solution(Some(Arc::new(sol)));
         }
         // The final counters before the state says solved, so that a status
         // saying solved always carries them.
-        self.report(s);
+        self.snapshot(s);
+        self.send_delta(s);
         self.set_state(s, PlannerState::Solved);
     }
 
-    /// Publishes the counters, and offers the roadmap's growth.
-    fn report(&self, s: &mut State) {
+    /// Publishes the counters for the status.
+    fn snapshot(&self, s: &mut State) {
         let Some(run) = &mut s.run else { return };
         let base = run.planner.base();
         let stats = base.stats();
         let mut counters = run.carried;
-        add_counters(&mut counters, run.planner.counters());
+        counters += *run.planner.counters();
         let now = Instant::now();
         let (mark, mark_iterations) = s.rate_mark;
         let dt = now.duration_since(mark).as_secs_f64();
@@ -298,50 +309,52 @@ impl PlannerThread {
             iterations: stats.iterations,
             iterations_per_s: rate,
             nodes: stats.nodes as u64,
-            edges: stats.edges as u64,
+            // Undirected, as the deltas carry them.
+            edges: base.roadmap.edges().len() as u64,
             components: stats.components as u64,
             collision_checks: stats.collision_checks,
             sources: sources(&counters),
             elapsed_s: elapsed.as_secs_f64(),
         };
+    }
 
-        let roadmap = &base.roadmap;
+    /// Offers one delta of what the roadmap gained since the last one sent:
+    /// at most a message's worth of nodes, and the edges, in the order they
+    /// were made, whose ends have both been sent.
+    fn send_delta(&self, s: &mut State) {
+        let Some(run) = &mut s.run else { return };
+        let roadmap = &run.planner.base().roadmap;
         let (nodes, edges) = (roadmap.nodes(), roadmap.edges());
-        if run.nodes_sent == nodes.len() && run.edges_sent == edges.len() {
+        let nodes_end = nodes.len().min(run.nodes_sent + MAX_DELTA_NODES);
+        let edges_end = run.edges_sent
+            + edges[run.edges_sent..]
+                .iter()
+                .take(MAX_DELTA_EDGES)
+                .take_while(|&&(a, b)| a < nodes_end && b < nodes_end)
+                .count();
+        if run.nodes_sent == nodes_end && run.edges_sent == edges_end {
             return;
         }
         let delta = RoadmapDelta {
             first_node: run.nodes_sent as u64,
-            nodes: nodes[run.nodes_sent..]
+            nodes: nodes[run.nodes_sent..nodes_end]
                 .iter()
                 .map(|n| pose_from_config(&n.config))
                 .collect(),
-            edges: edges[run.edges_sent..]
+            edges: edges[run.edges_sent..edges_end]
                 .iter()
                 .map(|&(a, b)| [a as u64, b as u64])
                 .collect(),
         };
         if self.offer(Outgoing::Roadmap(delta)) {
-            run.nodes_sent = nodes.len();
-            run.edges_sent = edges.len();
+            run.nodes_sent = nodes_end;
+            run.edges_sent = edges_end;
         }
     }
 
     /// Hands a message to the publisher if it has room; never waits.
     fn offer(&self, m: Outgoing) -> bool {
         self.out.try_send(m).is_ok()
-    }
-}
-
-fn add_counters(into: &mut SourceCounters, c: &SourceCounters) {
-    for (a, b) in [
-        (&mut into.random, &c.random),
-        (&mut into.operator, &c.operator),
-        (&mut into.contact, &c.contact),
-    ] {
-        a.drawn += b.drawn;
-        a.accepted += b.accepted;
-        a.rejected += b.rejected;
     }
 }
 
@@ -355,5 +368,6 @@ fn sources(c: &SourceCounters) -> Sources {
         random: one(&c.random),
         operator: one(&c.operator),
         contact: one(&c.contact),
+        unchanged: c.operator_unchanged,
     }
 }

@@ -14,7 +14,7 @@ const LONG: Duration = Duration::from_secs(20);
 /// The start of narrow_tunnels, in free space.
 fn start() -> [f64; 3] {
     let scene = hrrtc_core::scene::Scene::load(common::scene("narrow_tunnels")).unwrap();
-    hrrtcd::convert::pose_from_config(&scene.start).position
+    hrrtc_link::convert::pose_from_config(&scene.start).position
 }
 
 /// States along a small circle around the start, so that q_device moves.

@@ -56,14 +56,18 @@ fn the_status_stream_and_roadmap_deltas_match_get_status_and_the_summary() {
                 _ => {}
             }
         }
-        path.is_some() && last.as_ref().is_some_and(|s| s.solved)
+        // Deltas come at most one a status period, so they may still be
+        // catching up with the roadmap when the solution is found.
+        path.is_some()
+            && last
+                .as_ref()
+                .is_some_and(|s| s.solved && s.nodes == nodes && s.edges == edges)
     }));
     let last = last.unwrap();
     let got = control.status();
     assert_eq!(counts(&last), counts(&got));
-    assert_eq!(nodes, got.nodes);
-    // Deltas carry undirected edges; status counts them both ways.
-    assert_eq!(2 * edges, got.edges);
+    // Status counts undirected edges, as the deltas carry them.
+    assert_eq!((nodes, edges), (got.nodes, got.edges));
     let Response::GetPath(from_control) = control.ok(Command::GetPath) else {
         panic!("get_path")
     };

@@ -20,7 +20,7 @@ use std::sync::Arc;
 
 use super::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings};
 use crate::contact_shooter::{ContactShooter, Rejection, ShooterKind, ShooterParams};
-use crate::haptic_sampling::Ellipse;
+use crate::haptic_sampling::{Ellipse, EllipseParams};
 use crate::operator::OperatorState;
 use crate::rng::Rng;
 use crate::scene::Scene;
@@ -33,6 +33,11 @@ pub struct InteractiveSettings {
     pub alpha: f64,
     pub shooter: ShooterKind,
     pub shooter_params: ShooterParams,
+    /// HapticSampling's parameters. The planner samples the ellipse that
+    /// arrives with the operator state, so these are applied where that
+    /// state is computed ([`OperatorState::update`]); they live here so that
+    /// one value describes a whole H-RRT-C configuration.
+    pub ellipse: EllipseParams,
     /// q_device must move this far (metres, configuration metric) to be
     /// inserted again; `None`: the edge-validation step δ.
     pub device_min_motion: Option<Real>,
@@ -44,6 +49,7 @@ impl Default for InteractiveSettings {
             alpha: 0.1,
             shooter: ShooterKind::Hrrtc,
             shooter_params: ShooterParams::default(),
+            ellipse: EllipseParams::default(),
             device_min_motion: None,
         }
     }
@@ -72,12 +78,38 @@ pub struct SourceCounters {
     pub contact_no_point: u64,
 }
 
-/// The source of the last iteration's sample.
+impl std::ops::AddAssign for SourceCounters {
+    /// Adds another planner's counters (a run that replaced its planner
+    /// when the parameters changed keeps counting).
+    fn add_assign(&mut self, c: SourceCounters) {
+        for (a, b) in [
+            (&mut self.random, c.random),
+            (&mut self.operator, c.operator),
+            (&mut self.contact, c.contact),
+        ] {
+            a.drawn += b.drawn;
+            a.accepted += b.accepted;
+            a.rejected += b.rejected;
+        }
+        self.operator_unchanged += c.operator_unchanged;
+        self.contact_out_of_bounds += c.contact_out_of_bounds;
+        self.contact_penetrating += c.contact_penetrating;
+        self.contact_floating += c.contact_floating;
+        self.contact_no_point += c.contact_no_point;
+    }
+}
+
+/// Where the planner's samples come from: of one iteration, or of the
+/// iterations an operator state leads to ([`mode_for`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
+    /// Machine mode only: random configurations.
     Random,
+    /// Human mode (q_device), or for an operator state, human and machine
+    /// modes shared by α.
     Operator,
+    /// Contact configurations from the contact shooter.
     Contact,
 }
 
@@ -101,12 +133,7 @@ impl InteractivePlanner {
         planner: PlannerSettings,
         settings: InteractiveSettings,
     ) -> Result<Self, PlannerError> {
-        if !(0.0..=1.0).contains(&settings.alpha) {
-            return Err(PlannerError::Setting(format!(
-                "alpha must lie in [0, 1], got {}",
-                settings.alpha
-            )));
-        }
+        check_alpha(settings.alpha)?;
         if let Some(m) = settings
             .device_min_motion
             .filter(|m| !(m.is_finite() && *m >= 0.0))
@@ -144,11 +171,7 @@ impl InteractivePlanner {
 
     /// Changes α between iterations (the daemon's set_params).
     pub fn set_alpha(&mut self, alpha: f64) -> Result<(), PlannerError> {
-        if !(0.0..=1.0).contains(&alpha) {
-            return Err(PlannerError::Setting(format!(
-                "alpha must lie in [0, 1], got {alpha}"
-            )));
-        }
+        check_alpha(alpha)?;
         self.settings.alpha = alpha;
         Ok(())
     }
@@ -157,24 +180,39 @@ impl InteractivePlanner {
         &self.counters
     }
 
+    /// The source of the last iteration's sample.
     pub fn mode(&self) -> Option<Mode> {
         self.mode
+    }
+
+    /// Algorithm 2's choice for an operator state: `Contact` (line 2) when
+    /// the part touches a surface and there is a contact shooter;
+    /// otherwise `Operator` when there is an operator and α < 1, where line
+    /// 6's draw then picks machine or human mode; `Random` when every sample
+    /// is a machine one (no operator, a stale link, or α = 1).
+    pub fn mode_for(&self, state: Option<&OperatorState>) -> Mode {
+        mode_for(state, self.shooter.kind, self.settings.alpha)
     }
 
     /// The ellipse contact samples are drawn in now, when in contact with
     /// the H-RRT-C shooter.
     pub fn ellipse(&self) -> Option<Ellipse> {
-        let c = self.operator.as_ref()?.contact?;
-        (self.shooter.kind == ShooterKind::Hrrtc).then(|| self.shooter.ellipse(&c))
+        let state = self.operator.as_ref()?;
+        (self.mode_for(Some(state)) == Mode::Contact && self.shooter.kind == ShooterKind::Hrrtc)
+            .then_some(state.ellipse)
+            .flatten()
     }
 
     fn contact_iteration(&mut self, state: OperatorState) {
-        let Some(contact) = state.contact else { return };
+        let (Some(contact), Some(ellipse)) = (state.contact, state.ellipse) else {
+            return;
+        };
         self.mode = Some(Mode::Contact);
         self.counters.contact.drawn += 1;
         let base = self.birrt.base_mut();
         let shot = self.shooter.shoot(
             &contact,
+            &ellipse,
             &state.q_device,
             &base.validator,
             &mut self.contact_rng,
@@ -250,19 +288,44 @@ impl Planner for InteractivePlanner {
             return;
         }
         let state = self.operator;
-        let sampling_contact = self.shooter.kind != ShooterKind::None;
-        if let Some(s) = state.filter(|s| s.contact.is_some() && sampling_contact) {
+        let mode = self.mode_for(state.as_ref());
+        if let (Mode::Contact, Some(s)) = (mode, state) {
             self.birrt.base_mut().iterations += 1;
             self.contact_iteration(s);
             return;
         }
+        // Line 6: drawn in every free-space iteration, so that the stream of
+        // draws does not depend on when the operator was present.
         let a = self.authority.uniform();
         match state {
-            Some(s) if a > self.settings.alpha => {
+            Some(s) if mode == Mode::Operator && a > self.settings.alpha => {
                 self.birrt.base_mut().iterations += 1;
                 self.operator_iteration(s.q_device);
             }
             _ => self.random_iteration(),
         }
+    }
+}
+
+/// [`InteractivePlanner::mode_for`] for a planner with contact shooter
+/// `shooter` and authority `alpha`: the one decision that the planner acts on
+/// and that the daemon's feedback reports.
+pub fn mode_for(state: Option<&OperatorState>, shooter: ShooterKind, alpha: f64) -> Mode {
+    match state {
+        Some(s) if s.contact.is_some() && shooter != ShooterKind::None => Mode::Contact,
+        Some(_) if alpha < 1.0 => Mode::Operator,
+        _ => Mode::Random,
+    }
+}
+
+/// α must lie in [0, 1]: the one range check of the authority-sharing
+/// parameter, for flags, files and the protocol alike.
+pub fn check_alpha(alpha: f64) -> Result<(), PlannerError> {
+    if (0.0..=1.0).contains(&alpha) {
+        Ok(())
+    } else {
+        Err(PlannerError::Setting(format!(
+            "alpha must lie in [0, 1], got {alpha}"
+        )))
     }
 }

@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 
 pub use birrt::BiRrt;
 pub use interactive::{
-    InteractivePlanner, InteractiveSettings, Mode, SourceCounter, SourceCounters,
+    check_alpha, mode_for, InteractivePlanner, InteractiveSettings, Mode, SourceCounter,
+    SourceCounters,
 };
 pub use rrt::Rrt;
 
@@ -162,11 +163,14 @@ impl PlannerBase {
         self.roadmap.same_component(self.start, self.goal)
     }
 
-    /// The paper's Add_Tree: inserts `q` if it is free and tries to connect it
-    /// to every other component: to the nearest of its nodes whose edge is
-    /// valid, among the `connect_neighbors` nearest.
+    /// The paper's Add_Tree: inserts `q` if it lies in the workspace bounds
+    /// and is free, and tries to connect it to every other component: to the
+    /// nearest of its nodes whose edge is valid, among the `connect_neighbors`
+    /// nearest. A configuration outside the bounds (an operator who carried
+    /// the part around the scene) is refused like one in collision, so that
+    /// every node is a configuration of the problem.
     pub fn add_configuration(&mut self, q: &Config) -> Added {
-        if !self.validator.is_free(q) {
+        if !self.scene.space.contains(q) || !self.validator.is_free(q) {
             return Added {
                 node: None,
                 connections: 0,

@@ -102,7 +102,7 @@ pub fn device_state_contact() -> DeviceState {
             normal: [-1.0, 0.0, 0.0],
             depth: 0.0004,
         }),
-        delta_p: [0.0, 0.0012, 0.0004],
+        delta_p: Some([0.0, 0.0012, 0.0004]),
     }
 }
 
@@ -117,7 +117,7 @@ pub fn device_state_free() -> DeviceState {
         force: [0.35, 0.28, 0.22],
         torque: [0.0, 0.0, 0.0],
         contact: None,
-        delta_p: [0.0016, 0.0012, 0.0011],
+        delta_p: None,
     }
 }
 
@@ -130,13 +130,23 @@ pub fn feedback_contact() -> Feedback {
         force: [0.0, 0.0, 0.0],
         torque: [0.0, 0.0, 0.0],
         mode: Mode::Contact,
+        plane: Some(ContactPlane {
+            point: [-0.025, 0.05, 0.06],
+            normal: [-1.0, 0.0, 0.0],
+            tangent: [0.0, 1.0, 0.0],
+        }),
+        // With n = -x, t_c = y (x is too close to n) and n × t_c = -z: a
+        // major axis rising along +z lies at a negative θ.
         ellipse: Some(Ellipse {
             center: [-0.025, 0.05, 0.06],
             normal: [-1.0, 0.0, 0.0],
+            tangent: [0.0, 1.0, 0.0],
             major_axis: [0.0, 0.948_683_298_050_513_8, 0.316_227_766_016_837_94],
             semi_major: 0.04,
             semi_minor: 0.02,
-            theta: 0.321_750_554_396_642_2,
+            theta: -0.321_750_554_396_642_2,
+            // exp(4φ) = semi_major / semi_minor = 2.
+            phi: std::f64::consts::LN_2 / 4.0,
             area: PI * 0.04 * 0.02,
         }),
     }
@@ -152,6 +162,7 @@ pub fn feedback_guiding() -> Feedback {
         force: [1.25, -0.4, 0.75],
         torque: [0.0, 0.0, -0.02],
         mode: Mode::Guiding,
+        plane: None,
         ellipse: None,
     }
 }
@@ -177,15 +188,16 @@ pub fn status() -> Status {
                 rejected: 32_545,
             },
             operator: SourceCounts {
-                drawn: 14_120,
+                drawn: 12_120,
                 accepted: 612,
-                rejected: 13_508,
+                rejected: 11_508,
             },
             contact: SourceCounts {
                 drawn: 344,
                 accepted: 57,
                 rejected: 287,
             },
+            unchanged: 2_000,
         },
         dropped: Dropped {
             undecodable: 2,
@@ -213,16 +225,42 @@ pub fn roadmap_delta() -> RoadmapDelta {
 }
 
 pub fn path() -> Path {
-    Path {
+    let mut path = Path {
         waypoints: vec![
             Pose::new([-0.35, -0.25, -0.2], Pose::IDENTITY.orientation),
             Pose::new([-0.12, 0.15, 0.1], Pose::IDENTITY.orientation),
             Pose::new([0.12, 0.15, 0.1], Pose::IDENTITY.orientation),
             Pose::new([0.35, 0.25, 0.25], QUARTER_TURN),
         ],
-        length: 1.291_407,
+        length: 0.0,
         time_s: 212.4,
-    }
+    };
+    path.length = metric_length(&path.waypoints, PATH_PART_RADIUS);
+    path
+}
+
+/// The radius of `wall_hole`'s 0.1 m cube about its centre (m).
+pub const PATH_PART_RADIUS: f64 = 0.086_602_540_378_443_87;
+
+/// A path's length by the documented metric: translation plus the part's
+/// radius times the rotation angle, summed over the segments.
+pub fn metric_length(waypoints: &[Pose], radius: f64) -> f64 {
+    waypoints
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (&w[0], &w[1]);
+            let d: f64 = (0..3)
+                .map(|i| (b.position[i] - a.position[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let dot: f64 = (0..4)
+                .map(|i| a.orientation[i] * b.orientation[i])
+                .sum::<f64>()
+                .abs()
+                .min(1.0);
+            d + radius * 2.0 * dot.acos()
+        })
+        .sum()
 }
 
 pub fn request(id: u64, command: Command) -> Request {
@@ -242,13 +280,33 @@ pub fn all_params() -> Params {
 }
 
 /// The frame of a request from a client that speaks protocol version 2.
-pub fn request_v2() -> Vec<u8> {
-    raw(2, &request(4, Command::Start))
+/// `request_start` from a client of protocol version 1.
+pub fn request_old_version() -> Vec<u8> {
+    raw(1, &request(5, Command::Start))
+}
+
+pub fn param_values() -> ParamValues {
+    ParamValues {
+        alpha: 0.1,
+        ellipse_gain: 0.004,
+        ellipse_min_area: 0.0001,
+        ellipse_max_area: 0.1,
+        contact: true,
+        shooter: Shooter::Hrrtc,
+        seed: 1,
+        ellipse_max_phi: 1.0,
+        contact_threshold: 0.003,
+        contact_band: 0.002,
+        contact_rule: ContactRule::FollowSurfaces,
+        resolution: Some(0.005),
+        yaw_spread: 0.2,
+        tilt_spread: 0.05,
+    }
 }
 
 /// Every golden fixture: its file name (without extension) and its message.
 pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
-    let bad_version = decode_request(&request_v2()).unwrap_err().reply();
+    let bad_version = decode_request(&request_old_version()).unwrap_err().reply();
     let unreadable = decode_request(&[0x93, 0x01, 0x02, 0x03])
         .unwrap_err()
         .reply();
@@ -292,6 +350,10 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
                 }),
             )),
         ),
+        (
+            "request_get_params",
+            Box::new(request(11, Command::GetParams)),
+        ),
         ("request_start", Box::new(request(5, Command::Start))),
         ("request_pause", Box::new(request(6, Command::Pause))),
         ("request_reset", Box::new(request(7, Command::Reset))),
@@ -313,6 +375,10 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
             )),
         ),
         ("reply_ok", Box::new(Reply::ok(5, Response::Start))),
+        (
+            "reply_get_params",
+            Box::new(Reply::ok(11, Response::GetParams(param_values()))),
+        ),
         (
             "reply_get_status",
             Box::new(Reply::ok(8, Response::GetStatus(status()))),

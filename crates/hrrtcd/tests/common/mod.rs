@@ -9,10 +9,8 @@ use std::net::TcpStream;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use hrrtc_proto::{
-    decode, decode_event, encode, encode_stream, Command, DeviceState, Event, Pose, Reply, Request,
-    Response, Status,
-};
+use hrrtc_link::{ControlClient, DevicePublisher, LinkError};
+use hrrtc_proto::{decode_event, Command, DeviceState, Event, Pose, Reply, Response, Status};
 use hrrtcd::{Daemon, DaemonConfig, DaemonHandle, Endpoints, PlannerParams};
 
 pub fn workspace() -> PathBuf {
@@ -48,13 +46,7 @@ pub fn config(scene_name: Option<&str>, start: bool) -> DaemonConfig {
 
 /// Logs of the daemon under test, filtered by `RUST_LOG` (nothing by default).
 pub fn logs() {
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("off")),
-        )
-        .with_test_writer()
-        .try_init();
+    hrrtc_link::logging::init_for_tests();
 }
 
 pub fn start(scene_name: Option<&str>, start: bool) -> DaemonHandle {
@@ -63,18 +55,8 @@ pub fn start(scene_name: Option<&str>, start: bool) -> DaemonHandle {
 }
 
 /// Polls `cond` every 10 ms until it holds or `timeout` passes.
-pub fn wait_until(timeout: Duration, mut cond: impl FnMut() -> bool) -> bool {
-    let until = Instant::now() + timeout;
-    loop {
-        if cond() {
-            return true;
-        }
-        if Instant::now() >= until {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
+#[allow(unused_imports)]
+pub use hrrtc_link::testing::wait_until;
 
 pub fn port(endpoint: &str) -> u16 {
     endpoint.rsplit(':').next().unwrap().parse().unwrap()
@@ -91,42 +73,26 @@ pub fn device_state(seq: u64, position: [f64; 3]) -> DeviceState {
 
 /// A control client: a REQ socket that is replaced after a timeout (the
 /// protocol's lazy pirate), so a lost reply never wedges a test.
-pub struct Control {
-    ctx: zmq::Context,
-    endpoint: String,
-    socket: zmq::Socket,
-    next_id: u64,
-}
+pub struct Control(ControlClient);
 
 impl Control {
     pub fn new(ctx: &zmq::Context, endpoint: &str) -> Self {
-        Control {
-            ctx: ctx.clone(),
-            endpoint: endpoint.into(),
-            socket: req(ctx, endpoint),
-            next_id: 0,
-        }
+        Control(ControlClient::connect(ctx, endpoint, Duration::from_secs(5)).unwrap())
     }
 
-    /// Sends raw bytes as a request and returns the reply, or None after 5 s.
+    /// The reply to a hand-made request, `None` when none came (the socket
+    /// is then replaced).
     pub fn raw(&mut self, frames: &[&[u8]]) -> Option<Reply> {
-        self.socket.send_multipart(frames, 0).unwrap();
-        match self.socket.recv_bytes(0) {
-            Ok(bytes) => Some(decode::<Reply>(&bytes).expect("a reply that decodes")),
-            Err(_) => {
-                self.socket = req(&self.ctx, &self.endpoint);
-                None
-            }
+        match self.0.raw(frames) {
+            Ok(r) => Some(r),
+            Err(LinkError::NoReply { .. }) => None,
+            Err(e) => panic!("{e}"),
         }
     }
 
+    /// The reply to `command`, its id checked.
     pub fn request(&mut self, command: Command) -> Reply {
-        self.next_id += 1;
-        let id = self.next_id;
-        let bytes = encode(&Request { id, command }).unwrap();
-        let reply = self.raw(&[&bytes]).expect("the daemon answers");
-        assert_eq!(reply.id, Some(id));
-        reply
+        self.0.reply(command).expect("the daemon answers")
     }
 
     pub fn ok(&mut self, command: Command) -> Response {
@@ -145,31 +111,30 @@ impl Control {
     }
 }
 
-fn req(ctx: &zmq::Context, endpoint: &str) -> zmq::Socket {
-    let s = ctx.socket(zmq::REQ).unwrap();
-    s.set_linger(0).unwrap();
-    s.set_rcvtimeo(5000).unwrap();
-    s.connect(endpoint).unwrap();
-    s
-}
-
-/// A device: a PUB socket that sends states.
 pub struct Device {
-    pub socket: zmq::Socket,
+    pub publisher: DevicePublisher,
     pub seq: u64,
 }
 
 impl Device {
     pub fn new(ctx: &zmq::Context, endpoint: &str) -> Self {
-        let socket = ctx.socket(zmq::PUB).unwrap();
-        socket.set_linger(0).unwrap();
-        socket.connect(endpoint).unwrap();
-        Device { socket, seq: 0 }
+        Device {
+            publisher: DevicePublisher::connect(ctx, endpoint).unwrap(),
+            seq: 0,
+        }
     }
 
     pub fn send(&mut self, position: [f64; 3]) {
-        let frames = encode_stream(&device_state(self.seq, position)).unwrap();
-        self.socket.send_multipart(frames, 0).unwrap();
+        self.send_state(&device_state(self.seq, position));
+    }
+
+    /// Sends `state` with this device's next `seq`.
+    pub fn send_state(&mut self, state: &DeviceState) {
+        let state = DeviceState {
+            seq: self.seq,
+            ..state.clone()
+        };
+        self.publisher.send(&state).unwrap();
         self.seq += 1;
     }
 }

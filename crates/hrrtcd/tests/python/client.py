@@ -14,7 +14,7 @@ import time
 import msgpack
 import zmq
 
-V = 1
+V = 2
 device_ep, publish_ep, control_ep, scene_path = sys.argv[1:5]
 ctx = zmq.Context()
 

@@ -1,0 +1,24 @@
+//! The programs' log set-up: `tracing` to stderr, filtered by `RUST_LOG`
+//! when it is set.
+
+use tracing_subscriber::EnvFilter;
+
+/// Logs to stderr at `default` (e.g. `"info"`) unless `RUST_LOG` says
+/// otherwise. A second call does nothing.
+pub fn init(default: &str) {
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// Logs into the test harness's captured output, off unless `RUST_LOG` is
+/// set; for tests.
+pub fn init_for_tests() {
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("off"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_test_writer()
+        .try_init();
+}

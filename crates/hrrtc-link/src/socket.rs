@@ -1,0 +1,148 @@
+//! ZeroMQ sockets with the same defences on both ends of the link, and the
+//! one way a whole message is read.
+//!
+//! libzmq's sockets block and are not thread-safe, so each one lives on the
+//! thread that owns it. Every socket gets linger 0 (stopping never waits on
+//! a peer), a maximum message size (a larger frame closes the peer's
+//! connection before it is read), ZMTP heartbeats (a peer that vanished is
+//! noticed) and bounded queues. Bound sockets also get a handshake timeout
+//! (a half-open connection that never completes ZMTP is closed); connecting
+//! ones reconnect on their own.
+
+use std::time::Duration;
+
+use crate::{socket_error, LinkError};
+
+/// How long a peer has to complete the ZMTP handshake.
+pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(2);
+/// ZMTP heartbeats on every connection, and how long a silent peer is kept.
+pub const HEARTBEAT_INTERVAL: Duration = Duration::from_secs(1);
+pub const HEARTBEAT_TIMEOUT: Duration = Duration::from_secs(3);
+/// How soon a connecting socket tries again after losing its peer.
+pub const RECONNECT_INTERVAL: Duration = Duration::from_millis(100);
+
+/// The options a socket is made with.
+#[derive(Clone, Copy, Debug)]
+pub struct SocketOptions {
+    /// The largest message accepted (bytes).
+    pub max_message: usize,
+    /// Send and receive queue, in messages.
+    pub queue: i32,
+    /// Queue only on live connections (a PUB that should not pile up states
+    /// for a peer that is not there).
+    pub immediate: bool,
+}
+
+impl SocketOptions {
+    /// A connecting client's socket: a peer cannot make it allocate more
+    /// than two protocol frames, and 100 messages queue (PROTOCOL.md, 1).
+    pub fn client() -> SocketOptions {
+        SocketOptions {
+            max_message: 2 * hrrtc_proto::MAX_FRAME_BYTES,
+            queue: 100,
+            immediate: false,
+        }
+    }
+}
+
+pub fn millis(d: Duration) -> i32 {
+    i32::try_from(d.as_millis()).unwrap_or(i32::MAX)
+}
+
+fn configure(s: &zmq::Socket, o: &SocketOptions) -> Result<(), zmq::Error> {
+    s.set_linger(0)?;
+    s.set_maxmsgsize(i64::try_from(o.max_message).unwrap_or(i64::MAX))?;
+    s.set_heartbeat_ivl(millis(HEARTBEAT_INTERVAL))?;
+    s.set_heartbeat_timeout(millis(HEARTBEAT_TIMEOUT))?;
+    s.set_rcvhwm(o.queue)?;
+    s.set_sndhwm(o.queue)?;
+    if o.immediate {
+        s.set_immediate(true)?;
+    }
+    Ok(())
+}
+
+/// A socket of `kind` bound to `endpoint`, and the endpoint it actually
+/// bound (a `*` port resolved).
+pub fn bind(
+    ctx: &zmq::Context,
+    kind: zmq::SocketType,
+    endpoint: &str,
+    o: &SocketOptions,
+) -> Result<(zmq::Socket, String), LinkError> {
+    let err = socket_error("cannot bind", endpoint);
+    let s = ctx.socket(kind).map_err(&err)?;
+    configure(&s, o).map_err(&err)?;
+    s.set_handshake_ivl(millis(HANDSHAKE_TIMEOUT))
+        .map_err(&err)?;
+    s.bind(endpoint).map_err(&err)?;
+    let bound = match s.get_last_endpoint() {
+        Ok(Ok(e)) => e,
+        _ => endpoint.to_string(),
+    };
+    Ok((s, bound))
+}
+
+/// A socket of `kind` connected to `endpoint`.
+pub fn connect(
+    ctx: &zmq::Context,
+    kind: zmq::SocketType,
+    endpoint: &str,
+    o: &SocketOptions,
+) -> Result<zmq::Socket, LinkError> {
+    let err = socket_error("cannot connect to", endpoint);
+    let s = ctx.socket(kind).map_err(&err)?;
+    configure(&s, o).map_err(&err)?;
+    s.set_reconnect_ivl(millis(RECONNECT_INTERVAL))
+        .map_err(&err)?;
+    s.connect(endpoint).map_err(&err)?;
+    Ok(s)
+}
+
+/// Waits up to `timeout` for a message to read; false on timeout or error
+/// (an interrupted wait is retried by the caller's loop).
+pub fn readable(s: &zmq::Socket, timeout: Duration) -> bool {
+    matches!(s.poll(zmq::POLLIN, millis(timeout) as i64), Ok(n) if n > 0)
+}
+
+/// A message read without blocking: the frames kept, and how many it had.
+pub struct Received {
+    pub frames: Vec<Vec<u8>>,
+    pub parts: usize,
+}
+
+impl Received {
+    /// Whether every frame was kept.
+    pub fn complete(&self) -> bool {
+        self.parts == self.frames.len()
+    }
+}
+
+/// Reads one whole message without blocking; `Ok(None)` when none is
+/// waiting. At most `max_parts` frames are kept; the rest are read to the
+/// message's end, so the next message starts cleanly, and counted.
+pub fn recv(s: &zmq::Socket, max_parts: usize) -> Result<Option<Received>, zmq::Error> {
+    let mut frames = Vec::with_capacity(2);
+    let mut parts = 0;
+    loop {
+        let flags = if parts == 0 { zmq::DONTWAIT } else { 0 };
+        let msg = match s.recv_msg(flags) {
+            Ok(m) => m,
+            Err(zmq::Error::EAGAIN) if parts == 0 => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        parts += 1;
+        if frames.len() < max_parts {
+            frames.push(msg.to_vec());
+        }
+        if !msg.get_more() {
+            return Ok(Some(Received { frames, parts }));
+        }
+    }
+}
+
+/// Sends a stream message's two frames without blocking.
+pub fn send_frames(s: &zmq::Socket, [topic, payload]: &[Vec<u8>; 2]) -> Result<(), zmq::Error> {
+    s.send(&topic[..], zmq::SNDMORE | zmq::DONTWAIT)?;
+    s.send(&payload[..], zmq::DONTWAIT)
+}

@@ -1,0 +1,62 @@
+//! Helpers for tests that drive a daemon over loopback (feature
+//! `test-util`): waiting for a condition without sleeping blindly, and
+//! watching the daemon's streams.
+
+use std::time::{Duration, Instant};
+
+use hrrtc_proto::{decode_event, Event, Topic};
+
+use crate::socket::{self, SocketOptions};
+
+/// Polls `condition` every millisecond until it holds or `timeout` passes;
+/// whether it held.
+pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> bool {
+    let until = Instant::now() + timeout;
+    loop {
+        if condition() {
+            return true;
+        }
+        if Instant::now() >= until {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// A SUB socket on the daemon's publish endpoint.
+pub struct Watcher {
+    socket: zmq::Socket,
+}
+
+impl Watcher {
+    pub fn connect(ctx: &zmq::Context, endpoint: &str, topics: &[Topic]) -> Watcher {
+        let options = SocketOptions {
+            queue: 10_000,
+            ..SocketOptions::client()
+        };
+        let socket = socket::connect(ctx, zmq::SUB, endpoint, &options).expect("a SUB socket");
+        for t in topics {
+            socket.set_subscribe(t.as_bytes()).expect("a subscription");
+        }
+        Watcher { socket }
+    }
+
+    /// The next decodable event within `timeout`.
+    pub fn next(&self, timeout: Duration) -> Option<Event> {
+        let until = Instant::now() + timeout;
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            if !socket::readable(&self.socket, left) {
+                return None;
+            }
+            if let Ok(Some(r)) = socket::recv(&self.socket, 2) {
+                if let (true, Ok(e)) = (r.complete(), decode_event(&r.frames)) {
+                    return Some(e);
+                }
+            }
+            if left.is_zero() {
+                return None;
+            }
+        }
+    }
+}

@@ -17,12 +17,12 @@ use hrrtc_core::operator::OperatorState;
 use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, SourceCounters};
 use hrrtc_link::convert::{pose_from_config, wide};
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
-use hrrtc_proto::{ErrorCode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources};
+use hrrtc_proto::{ErrorCode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status};
 
 use crate::config::PlannerParams;
 use crate::latest::{lock, Latest};
 use crate::publisher::Outgoing;
-use crate::shared::{PlannerSnapshot, SceneCtx, Shared, Solution};
+use crate::shared::{SceneCtx, Shared, Solution};
 
 /// What the control thread asks of the planner.
 pub enum Command {
@@ -231,7 +231,7 @@ impl PlannerThread {
         s.run = None;
         self.shared.set_solution(None);
         self.set_state(s, PlannerState::Idle);
-        *lock(&self.shared.snapshot) = PlannerSnapshot::default();
+        *lock(&self.shared.snapshot) = Status::default();
         // A new roadmap, with no nodes yet.
         self.offer(Outgoing::Roadmap(RoadmapDelta::default()));
     }
@@ -305,7 +305,8 @@ impl PlannerThread {
         };
         s.rate_mark = (now, stats.iterations);
         let elapsed = run.elapsed + run.resumed.map_or(Duration::ZERO, |t| t.elapsed());
-        *lock(&self.shared.snapshot) = PlannerSnapshot {
+        // The planner's fields of the status; `Shared::status` adds the rest.
+        *lock(&self.shared.snapshot) = Status {
             iterations: stats.iterations,
             iterations_per_s: rate,
             nodes: stats.nodes as u64,
@@ -315,6 +316,7 @@ impl PlannerThread {
             collision_checks: stats.collision_checks,
             sources: sources(&counters),
             elapsed_s: elapsed.as_secs_f64(),
+            ..Status::default()
         };
     }
 

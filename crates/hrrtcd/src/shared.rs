@@ -1,5 +1,5 @@
 //! The state the daemon's threads share: the stop flag, the loaded scene,
-//! the parameters, the planner's latest snapshot, the device counters and
+//! the parameters, the planner's counters (a partial status), the device counters and
 //! the solution. Each is written by one thread and read by the others, so
 //! that a [`Status`] can be put together at any moment without asking the
 //! planner (which never waits for the network).
@@ -11,7 +11,7 @@ use std::time::Instant;
 use hrrtc_core::operator::{ContactDetector, DEFAULT_CONTACT_THRESHOLD};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::Config;
-use hrrtc_proto::{Dropped, Link, Path, PlannerState, Sources, Status};
+use hrrtc_proto::{Dropped, Link, Path, PlannerState, Status};
 
 use crate::config::PlannerParams;
 use crate::latest::lock;
@@ -44,19 +44,6 @@ impl SceneCtx {
     }
 }
 
-/// What the planner thread last reported.
-#[derive(Clone, Debug, Default)]
-pub struct PlannerSnapshot {
-    pub iterations: u64,
-    pub iterations_per_s: f64,
-    pub nodes: u64,
-    pub edges: u64,
-    pub components: u64,
-    pub collision_checks: u64,
-    pub sources: Sources,
-    pub elapsed_s: f64,
-}
-
 /// The device side's counters.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DeviceCounters {
@@ -82,7 +69,9 @@ pub struct Shared {
     pub scene_generation: AtomicU64,
     pub params: Mutex<PlannerParams>,
     state: AtomicU8,
-    pub snapshot: Mutex<PlannerSnapshot>,
+    /// The planner's counters as it last reported them, in a status whose
+    /// other fields are left at their defaults.
+    pub snapshot: Mutex<Status>,
     pub device: Mutex<DeviceCounters>,
     link: AtomicU8,
     pub solution: RwLock<Option<Arc<Solution>>>,
@@ -103,7 +92,7 @@ impl Shared {
             scene_generation: AtomicU64::new(0),
             params: Mutex::new(params),
             state: AtomicU8::new(0),
-            snapshot: Mutex::new(PlannerSnapshot::default()),
+            snapshot: Mutex::new(Status::default()),
             device: Mutex::new(DeviceCounters::default()),
             link: AtomicU8::new(0),
             solution: RwLock::new(None),
@@ -202,20 +191,13 @@ impl Shared {
         Status {
             t: self.now(),
             state,
-            iterations: snap.iterations,
-            iterations_per_s: snap.iterations_per_s,
-            nodes: snap.nodes,
-            edges: snap.edges,
-            components: snap.components,
-            collision_checks: snap.collision_checks,
             alpha,
             solved: state == PlannerState::Solved,
             link: self.link(),
             device_states: device.device_states,
-            sources: snap.sources,
             dropped: device.dropped,
-            elapsed_s: snap.elapsed_s,
             scene: self.scene().map(|c| c.scene.name.clone()),
+            ..snap
         }
     }
 }

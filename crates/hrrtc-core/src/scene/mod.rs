@@ -223,7 +223,8 @@ impl Loader<'_> {
                 format!("position {:?} has a NaN, infinite or larger than {MAX_COORDINATE} m coordinate", r.position),
             ));
         }
-        let rotation = unit_quaternion(r.orientation).map_err(|m| self.invalid(what, m))?;
+        let rotation =
+            unit_quaternion(r.orientation).map_err(|e| self.invalid(what, e.to_string()))?;
         Ok(Isometry3::from_parts(
             Translation3::from(r.position),
             rotation,
@@ -231,16 +232,22 @@ impl Loader<'_> {
     }
 }
 
+/// An orientation that is not a unit quaternion.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("orientation {xyzw:?} has norm {norm}; a unit quaternion [x, y, z, w] is required")]
+pub struct NotUnitQuaternion {
+    pub xyzw: [Real; 4],
+    pub norm: Real,
+}
+
 /// Reads `[x, y, z, w]` as a unit quaternion, normalising small rounding
 /// errors and refusing anything further from unit length.
-pub fn unit_quaternion(xyzw: [Real; 4]) -> Result<UnitQuaternion<Real>, String> {
+pub fn unit_quaternion(xyzw: [Real; 4]) -> Result<UnitQuaternion<Real>, NotUnitQuaternion> {
     let [x, y, z, w] = xyzw;
     let q = Quaternion::new(w, x, y, z);
     let norm = q.norm();
     if !norm.is_finite() || (norm - 1.0).abs() > UNIT_TOLERANCE {
-        return Err(format!(
-            "orientation {xyzw:?} has norm {norm}; a unit quaternion [x, y, z, w] is required"
-        ));
+        return Err(NotUnitQuaternion { xyzw, norm });
     }
     Ok(UnitQuaternion::new_normalize(q))
 }

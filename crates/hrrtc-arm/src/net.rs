@@ -35,7 +35,7 @@ use hrrtc_core::na::Vector3;
 use hrrtc_core::Real;
 use hrrtc_link::socket::{self, send_frames, SocketOptions};
 use hrrtc_link::{DropLog, LinkError};
-use hrrtc_proto::{decode_stream, encode_stream, Feedback, Mode, Topic};
+use hrrtc_proto::{encode_stream, Feedback, Mode, Topic};
 
 use crate::arm::VirtualArm;
 use crate::operator::Operator;
@@ -524,15 +524,7 @@ impl FeedbackReader {
                     break;
                 }
             };
-            let decoded = if received.complete() {
-                decode_stream::<Feedback, _>(&received.frames)
-            } else {
-                Err(hrrtc_proto::DecodeError::Undecodable {
-                    kind: "multipart message",
-                    reason: format!("{} frames, expected 2 (topic, payload)", received.parts),
-                })
-            };
-            match decoded {
+            match received.stream::<Feedback>() {
                 Ok(fb) => {
                     self.counters.feedback.fetch_add(1, Ordering::Relaxed);
                     newest = Some(fb);

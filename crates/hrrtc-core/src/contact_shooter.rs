@@ -1,8 +1,9 @@
 //! ContactShooter: turns a point of the contact plane into a contact
-//! configuration of the part, for H-RRT-C (points in HapticSampling's ellipse,
-//! the one the operator state carries, variable orientation) and for I-RRT-C, kept as the baseline (points over
-//! the whole plane within the workspace bounds, orientation fixed at the one
-//! the part had when contact began).
+//! configuration of the part, for H-RRT-C (points in HapticSampling's
+//! ellipse, the one the operator state carries, variable orientation) and
+//! for I-RRT-C, kept as the baseline (points over the whole plane within the
+//! workspace bounds, orientation fixed at the one the part had when contact
+//! began).
 //!
 //! Settling: the part is turned to the sample's orientation and translated so
 //! that its contact point (the middle of its vertices nearest the plane) sits

@@ -550,15 +550,19 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
     );
 }
 
+/// H-RRT-C with the default settings on the tilted-face scene, δ = 4 mm.
+fn tilted_planner(scene: &Arc<Scene>) -> InteractivePlanner {
+    let settings = PlannerSettings {
+        resolution: 0.004,
+        ..PlannerSettings::for_scene(scene)
+    };
+    InteractivePlanner::new(scene.clone(), settings, InteractiveSettings::default()).unwrap()
+}
+
 #[test]
 fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
     let (scene, on, n) = tilted(0.0005);
-    let settings = PlannerSettings {
-        resolution: 0.004,
-        ..PlannerSettings::for_scene(&scene)
-    };
-    let mut p =
-        InteractivePlanner::new(scene.clone(), settings, InteractiveSettings::default()).unwrap();
+    let mut p = tilted_planner(&scene);
     let d = detector(&scene);
     let mut state = OperatorState::update(
         None,
@@ -614,12 +618,7 @@ fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
 #[test]
 fn the_planner_samples_the_ellipse_the_operator_state_carries() {
     let (scene, on, n) = tilted(0.0005);
-    let settings = PlannerSettings {
-        resolution: 0.004,
-        ..PlannerSettings::for_scene(&scene)
-    };
-    let mut p =
-        InteractivePlanner::new(scene.clone(), settings, InteractiveSettings::default()).unwrap();
+    let mut p = tilted_planner(&scene);
     let d = detector(&scene);
     let reading = DeviceReading {
         pose: on,

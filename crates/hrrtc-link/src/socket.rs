@@ -11,6 +11,8 @@
 
 use std::time::Duration;
 
+use hrrtc_proto::{decode_event, decode_stream, DecodeError, Event, StreamMessage};
+
 use crate::{socket_error, LinkError};
 
 /// How long a peer has to complete the ZMTP handshake.
@@ -115,6 +117,28 @@ impl Received {
     /// Whether every frame was kept.
     pub fn complete(&self) -> bool {
         self.parts == self.frames.len()
+    }
+
+    /// The frames, when the message is a whole two-frame stream message.
+    fn stream_frames(&self) -> Result<&[Vec<u8>], DecodeError> {
+        if self.complete() && self.parts == 2 {
+            Ok(&self.frames)
+        } else {
+            Err(DecodeError::Undecodable {
+                kind: "multipart message",
+                reason: format!("{} frames, expected 2 (topic, payload)", self.parts),
+            })
+        }
+    }
+
+    /// The stream message on `M`'s topic that this is, or why not.
+    pub fn stream<M: StreamMessage>(&self) -> Result<M, DecodeError> {
+        decode_stream(self.stream_frames()?)
+    }
+
+    /// The stream message on any topic that this is, or why not.
+    pub fn event(&self) -> Result<Event, DecodeError> {
+        decode_event(self.stream_frames()?)
     }
 }
 

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use hrrtc_proto::{decode_event, Event, Topic};
+use hrrtc_proto::{Event, Topic};
 
 use crate::socket::{self, SocketOptions};
 
@@ -49,10 +49,8 @@ impl Watcher {
             if !socket::readable(&self.socket, left) {
                 return None;
             }
-            if let Ok(Some(r)) = socket::recv(&self.socket, 2) {
-                if let (true, Ok(e)) = (r.complete(), decode_event(&r.frames)) {
-                    return Some(e);
-                }
+            if let Ok(Some(Ok(e))) = socket::recv(&self.socket, 2).map(|r| r.map(|r| r.event())) {
+                return Some(e);
             }
             if left.is_zero() {
                 return None;

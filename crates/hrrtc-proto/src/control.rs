@@ -259,6 +259,14 @@ pub enum Shooter {
 impl Shooter {
     /// The values on the wire, exactly (lower case).
     pub const NAMES: [&'static str; 3] = ["hrrtc", "irrtc", "none"];
+
+    /// The shooter a wire name names, exactly.
+    pub fn from_name(name: &str) -> Option<Shooter> {
+        [Shooter::Hrrtc, Shooter::Irrtc, Shooter::None]
+            .into_iter()
+            .zip(Self::NAMES)
+            .find_map(|(s, n)| (n == name).then_some(s))
+    }
 }
 
 /// The daemon's answer to one request.
@@ -461,7 +469,7 @@ fn request_from(payload: &[u8], head: &Head) -> Result<Request, Rejection> {
     // A string that names no shooter is an argument out of its range, not a
     // malformed request: say so before serde refuses it as a type error.
     if let Some(Loose::Text(s)) = &head.shooter {
-        if !Shooter::NAMES.contains(&s.as_str()) {
+        if Shooter::from_name(s).is_none() {
             let source = invalid(
                 "shooter",
                 Problem::NotOneOf {
@@ -695,6 +703,15 @@ mod tests {
             .command(),
             "get_path"
         );
+    }
+
+    #[test]
+    fn shooter_names_are_the_wire_values() {
+        for name in Shooter::NAMES {
+            let s = Shooter::from_name(name).unwrap();
+            assert_eq!(serde_json::to_value(s).unwrap(), name);
+        }
+        assert_eq!(Shooter::from_name("HRRTC"), None);
     }
 
     #[test]

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use hrrtc_link::socket::{self, Received};
 use hrrtc_link::DropLog;
-use hrrtc_proto::{decode_stream, peek_seq, seq_gap, DecodeError, DeviceState, Invalid, Problem};
+use hrrtc_proto::{peek_seq, seq_gap, DecodeError, DeviceState, Invalid, Problem};
 
 use crate::latest::{lock, Latest};
 use crate::shared::Shared;
@@ -45,9 +45,13 @@ pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) 
                     break;
                 }
             };
-            let (accepted, seq) = accept(&shared, &received);
+            let accepted = accept(&shared, &received);
             // A state that arrived, refused or not, is not missing from the
             // sequence: gaps count only states that never came.
+            let seq = match &accepted {
+                Ok(state) => Some(state.seq),
+                Err(refused) => refused.seq,
+            };
             let gap = seq.map_or(0, |s| {
                 let gap = seq_gap(previous_seq, s);
                 previous_seq = Some(s);
@@ -60,9 +64,9 @@ pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) 
                     c.device_states += 1;
                     newest = Some(state);
                 }
-                Err(e) => {
-                    c.dropped.count(&e);
-                    log.refused(&e);
+                Err(Refused { error, .. }) => {
+                    c.dropped.count(&error);
+                    log.refused(&error);
                 }
             }
         }
@@ -75,32 +79,20 @@ pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) 
     }
 }
 
-/// The checks of PROTOCOL.md section 11, then the scene's bounds; and the
-/// message's `seq` when it can be read, refused or not.
-fn accept(shared: &Shared, r: &Received) -> (Result<DeviceState, DecodeError>, Option<u64>) {
-    if !r.complete() {
-        let e = DecodeError::Undecodable {
-            kind: "multipart message",
-            reason: format!("{} frames, expected 2 (topic, payload)", r.parts),
-        };
-        return (Err(e), None);
-    }
-    match check(shared, r) {
-        Ok(state) => {
-            let seq = state.seq;
-            (Ok(state), Some(seq))
-        }
-        Err((e, seq)) => (Err(e), seq),
-    }
+/// A device state refused: why, and its `seq` when that could be read.
+struct Refused {
+    error: DecodeError,
+    seq: Option<u64>,
 }
 
-fn check(shared: &Shared, r: &Received) -> Result<DeviceState, (DecodeError, Option<u64>)> {
-    let state: DeviceState = decode_stream(&r.frames).map_err(|e| {
-        let seq = match (&e, &r.frames[..]) {
+/// The checks of PROTOCOL.md section 11, then the scene's bounds.
+fn accept(shared: &Shared, r: &Received) -> Result<DeviceState, Refused> {
+    let state: DeviceState = r.stream().map_err(|error| {
+        let seq = match (&error, &r.frames[..]) {
             (DecodeError::Invalid { .. }, [_, payload]) => peek_seq(payload),
             _ => None,
         };
-        (e, seq)
+        Refused { error, seq }
     })?;
     if let Some(ctx) = shared.scene() {
         for (field, p) in [
@@ -108,14 +100,17 @@ fn check(shared: &Shared, r: &Received) -> Result<DeviceState, (DecodeError, Opt
             ("handle.position", &state.handle.position),
         ] {
             if ctx.far_outside(p) {
-                let e = DecodeError::Invalid {
+                let error = DecodeError::Invalid {
                     kind: "device state",
                     source: Invalid {
                         field: field.into(),
                         problem: Problem::Inconsistent("far outside the scene's bounds"),
                     },
                 };
-                return Err((e, Some(state.seq)));
+                return Err(Refused {
+                    error,
+                    seq: Some(state.seq),
+                });
             }
         }
     }

@@ -78,12 +78,7 @@ struct RunArgs {
 }
 
 fn parse_shooter(s: &str) -> Result<Shooter, String> {
-    match s {
-        "hrrtc" => Ok(Shooter::Hrrtc),
-        "irrtc" => Ok(Shooter::Irrtc),
-        "none" => Ok(Shooter::None),
-        _ => Err(format!("{s:?}: expected hrrtc, irrtc or none")),
-    }
+    Shooter::from_name(s).ok_or_else(|| format!("{s:?}: expected hrrtc, irrtc or none"))
 }
 
 fn main() -> ExitCode {

@@ -327,13 +327,7 @@ impl PlannerThread {
         let Some(run) = &mut s.run else { return };
         let roadmap = &run.planner.base().roadmap;
         let (nodes, edges) = (roadmap.nodes(), roadmap.edges());
-        let nodes_end = nodes.len().min(run.nodes_sent + MAX_DELTA_NODES);
-        let edges_end = run.edges_sent
-            + edges[run.edges_sent..]
-                .iter()
-                .take(MAX_DELTA_EDGES)
-                .take_while(|&&(a, b)| a < nodes_end && b < nodes_end)
-                .count();
+        let (nodes_end, edges_end) = delta_ends(nodes.len(), edges, run.nodes_sent, run.edges_sent);
         if run.nodes_sent == nodes_end && run.edges_sent == edges_end {
             return;
         }
@@ -360,6 +354,25 @@ impl PlannerThread {
     }
 }
 
+/// Where the next delta ends, given what was sent: at most a message's
+/// worth of the nodes not yet sent, and the edges not yet sent, in the order
+/// they were made, up to the first that reaches past those nodes.
+fn delta_ends(
+    nodes: usize,
+    edges: &[(usize, usize)],
+    nodes_sent: usize,
+    edges_sent: usize,
+) -> (usize, usize) {
+    let nodes_end = nodes.min(nodes_sent + MAX_DELTA_NODES);
+    let edges_end = edges_sent
+        + edges[edges_sent..]
+            .iter()
+            .take(MAX_DELTA_EDGES)
+            .take_while(|&&(a, b)| a < nodes_end && b < nodes_end)
+            .count();
+    (nodes_end, edges_end)
+}
+
 fn sources(c: &SourceCounters) -> Sources {
     let one = |s: &hrrtc_core::planner::SourceCounter| SourceCounts {
         drawn: s.drawn,
@@ -371,5 +384,29 @@ fn sources(c: &SourceCounters) -> Sources {
         operator: one(&c.operator),
         contact: one(&c.contact),
         unchanged: c.operator_unchanged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deltas_cover_a_fast_roadmap_in_order_within_the_limits() {
+        // 3000 nodes, each joined to an earlier one as the planner joins
+        // them, and a few more edges between old nodes.
+        let nodes = 3000;
+        let mut edges: Vec<(usize, usize)> = (1..nodes).map(|n| (n, (n * 7) % n)).collect();
+        edges.extend((0..500).map(|k| (k, k + 1)));
+        let (mut nodes_sent, mut edges_sent, mut deltas) = (0, 0, 0);
+        while (nodes_sent, edges_sent) != (nodes, edges.len()) {
+            let (n, e) = delta_ends(nodes, &edges, nodes_sent, edges_sent);
+            assert!(n - nodes_sent <= MAX_DELTA_NODES && e - edges_sent <= MAX_DELTA_EDGES);
+            assert!((n, e) != (nodes_sent, edges_sent), "no progress");
+            assert!(edges[edges_sent..e].iter().all(|&(a, b)| a < n && b < n));
+            (nodes_sent, edges_sent, deltas) = (n, e, deltas + 1);
+        }
+        // 3000 nodes need 12 deltas of 256; 3499 edges fit alongside.
+        assert_eq!(deltas, 12);
     }
 }

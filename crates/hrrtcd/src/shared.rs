@@ -1,6 +1,6 @@
 //! The state the daemon's threads share: the stop flag, the loaded scene,
-//! the parameters, the planner's counters (a partial status), the device counters and
-//! the solution. Each is written by one thread and read by the others, so
+//! the parameters, the planner's counters (a partial status), the device
+//! counters and the solution. Each is written by one thread and read by the others, so
 //! that a [`Status`] can be put together at any moment without asking the
 //! planner (which never waits for the network).
 

@@ -231,6 +231,8 @@ pub fn python() -> PathBuf {
     if ready.exists() {
         return python;
     }
+    // `target/` may not exist yet (a build into another target directory).
+    std::fs::create_dir_all(workspace().join("target")).unwrap();
     let lock_path = workspace().join("target/pyenv.lock");
     let until = Instant::now() + Duration::from_secs(600);
     let _lock = loop {

@@ -120,11 +120,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         bail!("--resolution must be a positive length");
     }
 
-    let detector = ContactDetector::new(
-        &scene.world,
-        &scene.part_mesh.vertices,
-        DEFAULT_CONTACT_THRESHOLD,
-    );
+    let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
     let sampling = EllipseParams::default();
     let state = OperatorState::update(None, &DeviceReading { pose, force }, &detector, &sampling)
         .map_err(|e| anyhow::anyhow!("--pose: {e}"))?;
@@ -136,13 +132,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     contact.delta_p = motion;
 
-    let validator = Validator::new(scene.clone(), resolution);
+    let validator = Validator::for_scene(&scene, resolution);
     let kind = match args.shooter {
         Shooter::Hrrtc => ShooterKind::Hrrtc,
         Shooter::Irrtc => ShooterKind::Irrtc,
     };
     let params = ShooterParams::default();
-    let shooter = ContactShooter::new(kind, params, &validator);
+    let shooter = ContactShooter::new(kind, params, &scene.world, &validator);
     // The ellipse of this contact with the given motion, as the operator
     // state would carry it.
     let drawn_in = haptic_ellipse(&contact, &sampling, 0.0);

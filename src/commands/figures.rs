@@ -180,12 +180,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Path::new("."),
         Path::new("figure wall"),
     )?);
-    let validator = Validator::new(scene.clone(), 0.004);
-    let detector = ContactDetector::new(
-        &scene.world,
-        &scene.part_mesh.vertices,
-        DEFAULT_CONTACT_THRESHOLD,
-    );
+    let validator = Validator::for_scene(&scene, 0.004);
+    let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
     // The cube 0.5 mm from the wall, square to it, centred at (y, z) = (0, 0).
     let pose = Config::from_parts(
         Translation3::new(-0.0505, 0.0, 0.0),
@@ -231,7 +227,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             contact.delta_p = p.motion;
             let contact = *contact;
             let e = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
-            let shooter = ContactShooter::new(fig.shooter, ShooterParams::default(), &validator);
+            let shooter = ContactShooter::new(
+                fig.shooter,
+                ShooterParams::default(),
+                &scene.world,
+                &validator,
+            );
             let (mut ok, mut bad) = (vec![], vec![]);
             for _ in 0..args.n {
                 let shot = shooter.shoot(&contact, &e, &pose, &validator, &mut rng);

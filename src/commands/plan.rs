@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Rrt};
+use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem, Rrt};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::{Config, Real};
 use serde::Serialize;
@@ -106,8 +106,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         settings.range = args.range;
     }
     let (mut planner, name): (Box<dyn Planner>, _) = match args.planner {
-        PlannerKind::Rrt => (Box::new(Rrt::new(scene.clone(), settings)?), "rrt"),
-        PlannerKind::Birrt => (Box::new(BiRrt::new(scene.clone(), settings)?), "birrt"),
+        PlannerKind::Rrt => (
+            Box::new(Rrt::new(Problem::of(&scene), &scene.world, settings)?),
+            "rrt",
+        ),
+        PlannerKind::Birrt => (
+            Box::new(BiRrt::new(Problem::of(&scene), &scene.world, settings)?),
+            "birrt",
+        ),
     };
 
     let started = Instant::now();

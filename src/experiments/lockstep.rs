@@ -19,7 +19,8 @@ use hrrtc_core::operator::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
 use hrrtc_core::planner::{
-    BiRrt, InteractivePlanner, InteractiveSettings, Planner, PlannerSettings, Rrt, SourceCounters,
+    BiRrt, InteractivePlanner, InteractiveSettings, Planner, PlannerSettings, Problem, Rrt,
+    SourceCounters,
 };
 use hrrtc_core::scene::Scene;
 
@@ -106,14 +107,18 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
         seed: cfg.seed,
         ..PlannerSettings::for_scene(&scene)
     };
-    let mut planner =
-        match &cfg.planner {
-            PlannerKind::Rrt => AnyPlanner::Rrt(Rrt::new(scene.clone(), settings)?),
-            PlannerKind::BiRrt => AnyPlanner::BiRrt(BiRrt::new(scene.clone(), settings)?),
-            PlannerKind::Interactive(s) => AnyPlanner::Interactive(Box::new(
-                InteractivePlanner::new(scene.clone(), settings, s.clone())?,
-            )),
-        };
+    let mut planner = match &cfg.planner {
+        PlannerKind::Rrt => AnyPlanner::Rrt(Rrt::new(Problem::of(&scene), &scene.world, settings)?),
+        PlannerKind::BiRrt => {
+            AnyPlanner::BiRrt(BiRrt::new(Problem::of(&scene), &scene.world, settings)?)
+        }
+        PlannerKind::Interactive(s) => AnyPlanner::Interactive(Box::new(InteractivePlanner::new(
+            Problem::of(&scene),
+            &scene.world,
+            settings,
+            s.clone(),
+        )?)),
+    };
     let cpu = CpuClock::start();
     let ticks = (cfg.cap / TICK).round() as u64;
     let mut result = RunResult::default();
@@ -182,11 +187,7 @@ impl Device {
                 cfg.seed,
             ),
             detector: {
-                let d = ContactDetector::new(
-                    &scene.world,
-                    &scene.part_mesh.vertices,
-                    DEFAULT_CONTACT_THRESHOLD,
-                );
+                let d = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
                 if cfg.keep_first_plane {
                     d.keeping_first_plane()
                 } else {

@@ -183,7 +183,6 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
 
     let d = hrrtc_core::operator::ContactDetector::new(
         &scene.world,
-        &scene.part_mesh.vertices,
         hrrtc_core::operator::DEFAULT_CONTACT_THRESHOLD,
     );
     let contact_nodes = &nodes[first_contact_node..wanted];

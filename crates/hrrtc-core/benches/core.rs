@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hrrtc_core::nn::NearestNeighbors;
-use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings};
+use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem};
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::Scene;
 
@@ -113,7 +113,7 @@ fn iterations() {
         seed: 3,
         ..PlannerSettings::for_scene(&scene)
     };
-    let mut p = BiRrt::new(scene, settings).unwrap();
+    let mut p = BiRrt::new(Problem::of(&scene), &scene.world, settings).unwrap();
     for &target in &[1_000usize, 10_000, 100_000, 200_000] {
         while p.base().roadmap.node_count() < target {
             p.step();
@@ -142,7 +142,7 @@ fn solve(only: &[String]) {
                 seed,
                 ..PlannerSettings::for_scene(&scene)
             };
-            let mut p = BiRrt::new(scene.clone(), settings).unwrap();
+            let mut p = BiRrt::new(Problem::of(&scene), &scene.world, settings).unwrap();
             let t = Instant::now();
             let limits = Limits {
                 time: Some(Duration::from_secs(300)),
@@ -187,11 +187,7 @@ fn contact() {
     println!("| what | µs per call | note |");
     println!("|---|---|---|");
     let scene = Arc::new(Scene::load(scenes_dir().join("wall_hole.toml")).unwrap());
-    let detector = ContactDetector::new(
-        &scene.world,
-        &scene.part_mesh.vertices,
-        DEFAULT_CONTACT_THRESHOLD,
-    );
+    let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
     let on = Config::from_parts(
         Translation3::new(-0.0755, -0.2, -0.2),
         UnitQuaternion::identity(),
@@ -257,9 +253,9 @@ fn contact() {
     }
     let contact = state.contact.unwrap();
     let ellipse = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
-    let validator = Validator::new(scene.clone(), 0.005);
+    let validator = Validator::for_scene(&scene, 0.005);
     for kind in [ShooterKind::Hrrtc, ShooterKind::Irrtc] {
-        let shooter = ContactShooter::new(kind, ShooterParams::default(), &validator);
+        let shooter = ContactShooter::new(kind, ShooterParams::default(), &scene.world, &validator);
         let mut rng = Rng::new(1);
         let draws = 50_000;
         let checks0 = validator.checks();

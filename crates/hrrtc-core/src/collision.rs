@@ -26,6 +26,33 @@ pub struct Solid {
     /// and for meshes with consistent outward orientation.
     pub closed: bool,
     pub is_box: bool,
+    /// The shape's distinct vertices in its frame (a box's eight corners, a
+    /// mesh's vertices with repeats merged): where a part touches a plane.
+    pub vertices: Vec<Point3<Real>>,
+}
+
+/// The eight corners of the box of half extents `h` about the origin.
+fn corners(h: &Vector3<Real>) -> Vec<Point3<Real>> {
+    (0..8)
+        .map(|i| {
+            let sign = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
+            Point3::new(sign(1) * h.x, sign(2) * h.y, sign(4) * h.z)
+        })
+        .collect()
+}
+
+/// `points` without exact repeats (an STL lists each corner once per
+/// triangle that meets there).
+fn distinct(points: &[Point3<Real>]) -> Vec<Point3<Real>> {
+    let mut v = points.to_vec();
+    v.sort_by(|a, b| {
+        a.coords
+            .as_slice()
+            .partial_cmp(b.coords.as_slice())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    v.dedup();
+    v
 }
 
 impl Solid {
@@ -36,6 +63,7 @@ impl Solid {
             witness: Point3::from(h),
             closed: true,
             is_box: true,
+            vertices: corners(&h),
         }
     }
 
@@ -57,6 +85,7 @@ impl Solid {
             witness: mesh.vertices[mesh.triangles[0][0] as usize],
             closed,
             is_box: false,
+            vertices: distinct(&mesh.vertices),
         }
     }
 }
@@ -150,6 +179,7 @@ impl CollisionWorld {
                             witness: Point3::from(h),
                             closed: true,
                             is_box: true,
+                            vertices: corners(&h),
                         }
                     } else {
                         let g = h.add_scalar(margin);

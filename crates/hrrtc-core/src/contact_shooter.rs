@@ -101,14 +101,20 @@ pub struct ContactShooter {
 }
 
 impl ContactShooter {
-    pub fn new(kind: ShooterKind, params: ShooterParams, validator: &Validator) -> Self {
-        let scene = &validator.scene;
+    /// The shooter for the part and obstacles of `world`, whose samples
+    /// `validator` (built on the same world) accepts.
+    pub fn new(
+        kind: ShooterKind,
+        params: ShooterParams,
+        world: &CollisionWorld,
+        validator: &Validator,
+    ) -> Self {
         let margin = validator.resolution / 2.0;
         ContactShooter {
             kind,
             params,
-            vertices: scene.part_mesh.vertices.clone(),
-            band: scene.world.within(margin + params.tolerance),
+            vertices: world.part.vertices.clone(),
+            band: world.within(margin + params.tolerance),
             margin,
         }
     }
@@ -200,7 +206,7 @@ impl ContactShooter {
         let tol = self.params.tolerance;
         let at = self.placement(point, orientation, contact);
         let in_band = |q: &Config| self.band.first_collision(q).is_some();
-        let space = &validator.scene.space;
+        let space = &validator.space;
 
         let q = at(self.margin + tol / 2.0);
         if !space.contains(&q) {
@@ -254,7 +260,7 @@ impl ContactShooter {
 /// the workspace bounds (rejection sampling in a square of the plane that
 /// covers the bounds).
 fn plane_point(contact: &Contact, validator: &Validator, rng: &mut Rng) -> Option<Point3<Real>> {
-    let space = &validator.scene.space;
+    let space = &validator.space;
     let centre = Point3::from((space.min.coords + space.max.coords) / 2.0);
     let n = contact.normal.into_inner();
     let origin = centre - n * (centre - contact.plane_point).dot(&n);

@@ -114,20 +114,14 @@ pub struct ContactDetector {
 }
 
 impl ContactDetector {
-    pub fn new(world: &CollisionWorld, part_vertices: &[Point3<Real>], threshold: Real) -> Self {
-        let mut vertices = part_vertices.to_vec();
-        vertices.sort_by(|a, b| {
-            a.coords
-                .as_slice()
-                .partial_cmp(b.coords.as_slice())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        vertices.dedup();
+    /// For the part of `world` (whose distinct vertices locate its contact
+    /// point), in contact within `threshold` of a box obstacle.
+    pub fn new(world: &CollisionWorld, threshold: Real) -> Self {
         ContactDetector {
             world: world.clone(),
             near: world.within(threshold),
             threshold,
-            vertices,
+            vertices: world.part.vertices.clone(),
             follow_surfaces: true,
         }
     }

@@ -20,7 +20,7 @@ impl Path {
     pub fn length(&self, v: &Validator) -> Real {
         self.waypoints
             .windows(2)
-            .map(|w| v.scene.space.distance(&w[0], &w[1]))
+            .map(|w| v.space.distance(&w[0], &w[1]))
             .sum()
     }
 }
@@ -28,7 +28,7 @@ impl Path {
 /// Repeatedly picks two points along the path at random (by length) and, when
 /// the straight local path between them is valid, replaces what lies between.
 pub fn random_shortcut(path: &Path, v: &Validator, rng: &mut Rng, attempts: usize) -> Path {
-    let space = &v.scene.space;
+    let space = &v.space;
     let mut w = path.waypoints.clone();
     w.dedup_by(|a, b| space.distance(a, b) == 0.0);
     for _ in 0..attempts {

@@ -10,10 +10,10 @@
 //! the checked ones.
 
 use std::cell::Cell;
-use std::sync::Arc;
 
 use crate::collision::CollisionWorld;
 use crate::scene::Scene;
+use crate::space::ConfigSpace;
 use crate::{Config, Real};
 
 /// The default edge-validation step δ (metres).
@@ -22,8 +22,9 @@ pub const DEFAULT_RESOLUTION: Real = 0.005;
 /// Validity of configurations and edges, counting every configuration it
 /// checks (the `collision_checks` of the reports, as OMPL counts state checks).
 pub struct Validator {
-    pub scene: Arc<Scene>,
-    /// The scene's obstacles grown by the safety margin δ/2.
+    /// The space whose motions (lerp + slerp) and metric edges follow.
+    pub space: ConfigSpace,
+    /// The obstacles grown by the safety margin δ/2.
     pub world: CollisionWorld,
     pub resolution: Real,
     checks: Cell<u64>,
@@ -40,18 +41,24 @@ pub enum EdgeCheck {
 }
 
 impl Validator {
-    /// `resolution` is δ; it must be positive.
-    pub fn new(scene: Arc<Scene>, resolution: Real) -> Self {
+    /// Validity in `world` (the state validity checker) of configurations
+    /// and of motions in `space`; `resolution` is δ, which must be positive.
+    pub fn new(world: &CollisionWorld, space: ConfigSpace, resolution: Real) -> Self {
         assert!(
             resolution > 0.0,
             "the edge-validation step must be positive"
         );
         Validator {
-            world: scene.world.inflated(resolution / 2.0),
-            scene,
+            world: world.inflated(resolution / 2.0),
+            space,
             resolution,
             checks: Cell::new(0),
         }
+    }
+
+    /// The validator of a scene's obstacles and space.
+    pub fn for_scene(scene: &Scene, resolution: Real) -> Self {
+        Validator::new(&scene.world, scene.space.clone(), resolution)
     }
 
     /// The obstacle that makes `q` invalid, by name, if any.
@@ -77,7 +84,7 @@ impl Validator {
         let mut last_free = 0.0;
         for i in 1..=steps {
             let t = i as Real / steps as Real;
-            if !self.is_free(&self.scene.space.interpolate(a, b, t)) {
+            if !self.is_free(&self.space.interpolate(a, b, t)) {
                 return EdgeCheck::Blocked { t: last_free };
             }
             last_free = t;
@@ -91,7 +98,7 @@ impl Validator {
 
     /// Number of sub-motions so that each moves every point by at most δ.
     pub fn steps(&self, a: &Config, b: &Config) -> usize {
-        let d = self.scene.space.distance(a, b);
+        let d = self.space.distance(a, b);
         ((d / self.resolution).ceil() as usize).max(1)
     }
 }

@@ -12,7 +12,7 @@ use hrrtc_core::operator::{
     tangent_of, Contact, ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
 use hrrtc_core::planner::{
-    self, BiRrt, InteractivePlanner, InteractiveSettings, Limits, Planner, PlannerSettings,
+    self, BiRrt, InteractivePlanner, InteractiveSettings, Limits, Planner, PlannerSettings, Problem,
 };
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::Scene;
@@ -272,11 +272,7 @@ fn tilted(gap: Real) -> (Arc<Scene>, Config, Unit<Vector3<Real>>) {
 }
 
 fn detector(scene: &Scene) -> ContactDetector {
-    ContactDetector::new(
-        &scene.world,
-        &scene.part_mesh.vertices,
-        DEFAULT_CONTACT_THRESHOLD,
-    )
+    ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD)
 }
 
 #[test]
@@ -398,12 +394,12 @@ fn contact_moves_to_the_channel_wall_once_the_part_is_past_the_entry_face() {
 #[test]
 fn accepted_contact_configurations_are_free_and_within_the_band_on_a_tilted_face() {
     let (scene, on, n) = tilted(0.0005);
-    let validator = Validator::new(scene.clone(), 0.004);
+    let validator = Validator::for_scene(&scene, 0.004);
     let margin = validator.resolution / 2.0;
     let d = detector(&scene);
     for kind in [ShooterKind::Hrrtc, ShooterKind::Irrtc] {
         let params = ShooterParams::default();
-        let shooter = ContactShooter::new(kind, params, &validator);
+        let shooter = ContactShooter::new(kind, params, &scene.world, &validator);
         let mut rng = Rng::new(4);
         let (mut accepted, mut rejected) = (0, 0);
         // A firm, sliding push so the ellipse reaches the face's edges too.
@@ -474,12 +470,13 @@ fn alpha_one_is_birrt_with_the_same_seed() {
         time: None,
         iterations: Some(400_000),
     };
-    let mut b = BiRrt::new(scene.clone(), settings.clone()).unwrap();
+    let mut b = BiRrt::new(Problem::of(&scene), &scene.world, settings.clone()).unwrap();
     let interactive = InteractiveSettings {
         alpha: 1.0,
         ..Default::default()
     };
-    let mut i = InteractivePlanner::new(scene.clone(), settings, interactive).unwrap();
+    let mut i =
+        InteractivePlanner::new(Problem::of(&scene), &scene.world, settings, interactive).unwrap();
     // An operator parked in free space: α = 1 never asks for it.
     let parked = Config::from_parts(
         Translation3::new(-0.3, 0.3, 0.3),
@@ -516,7 +513,8 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
         alpha: 0.0,
         ..Default::default()
     };
-    let mut p = InteractivePlanner::new(scene.clone(), settings, interactive).unwrap();
+    let mut p =
+        InteractivePlanner::new(Problem::of(&scene), &scene.world, settings, interactive).unwrap();
     // The operator carries the cube along the scene's route, through the hole.
     let route = scene.route.clone();
     for w in route.windows(2) {
@@ -551,12 +549,18 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
 }
 
 /// H-RRT-C with the default settings on the tilted-face scene, δ = 4 mm.
-fn tilted_planner(scene: &Arc<Scene>) -> InteractivePlanner {
+fn tilted_planner(scene: &Scene) -> InteractivePlanner {
     let settings = PlannerSettings {
         resolution: 0.004,
         ..PlannerSettings::for_scene(scene)
     };
-    InteractivePlanner::new(scene.clone(), settings, InteractiveSettings::default()).unwrap()
+    InteractivePlanner::new(
+        Problem::of(scene),
+        &scene.world,
+        settings,
+        InteractiveSettings::default(),
+    )
+    .unwrap()
 }
 
 #[test]

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
-use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerBase, PlannerSettings, Rrt};
+use hrrtc_core::planner::{
+    self, BiRrt, Limits, Planner, PlannerBase, PlannerSettings, Problem, Rrt,
+};
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::validation::Validator;
@@ -59,13 +61,13 @@ fn assert_path_free(scene: &Arc<Scene>, base: &mut PlannerBase) {
 #[test]
 fn birrt_and_rrt_solve_free_at_once() {
     let s = scene("free");
-    let mut b = BiRrt::new(s.clone(), settings(&s, 1)).unwrap();
+    let mut b = BiRrt::new(Problem::of(&s), &s.world, settings(&s, 1)).unwrap();
     assert!(solve(&mut b));
     assert!(
         b.base().iterations <= 1,
         "the direct start-goal edge is free"
     );
-    let mut r = Rrt::new(s.clone(), settings(&s, 1)).unwrap();
+    let mut r = Rrt::new(Problem::of(&s), &s.world, settings(&s, 1)).unwrap();
     assert!(solve(&mut r));
     assert_path_free(&s, r.base_mut());
 }
@@ -74,7 +76,7 @@ fn birrt_and_rrt_solve_free_at_once() {
 fn birrt_solves_wall_hole_for_several_seeds() {
     let s = scene("wall_hole");
     for seed in 1..=5 {
-        let mut b = BiRrt::new(s.clone(), settings(&s, seed)).unwrap();
+        let mut b = BiRrt::new(Problem::of(&s), &s.world, settings(&s, seed)).unwrap();
         assert!(solve(&mut b), "seed {seed}");
         let st = b.base().stats();
         assert_eq!(st.components, b.base().roadmap.component_count());
@@ -90,7 +92,7 @@ fn birrt_solves_wall_hole_for_several_seeds() {
 fn rrt_solves_wall_hole_for_several_seeds() {
     let s = scene("wall_hole");
     for seed in 1..=3 {
-        let mut r = Rrt::new(s.clone(), settings(&s, seed)).unwrap();
+        let mut r = Rrt::new(Problem::of(&s), &s.world, settings(&s, seed)).unwrap();
         assert!(solve(&mut r), "seed {seed}");
         // A single tree: edges are exactly two per node but the root.
         let st = r.base().stats();
@@ -103,7 +105,7 @@ fn rrt_solves_wall_hole_for_several_seeds() {
 fn a_seed_reproduces_the_run() {
     let s = scene("wall_hole");
     let run = |seed| {
-        let mut b = BiRrt::new(s.clone(), settings(&s, seed)).unwrap();
+        let mut b = BiRrt::new(Problem::of(&s), &s.world, settings(&s, seed)).unwrap();
         solve(&mut b);
         let nodes: Vec<Config> = b.base().roadmap.nodes().iter().map(|n| n.config).collect();
         let edges = b.base().roadmap.edges().to_vec();
@@ -118,7 +120,7 @@ fn a_seed_reproduces_the_run() {
 #[test]
 fn add_configuration_joins_components_with_valid_edges_only() {
     let s = scene("wall_hole");
-    let mut base = PlannerBase::new(s.clone(), settings(&s, 1)).unwrap();
+    let mut base = PlannerBase::new(Problem::of(&s), &s.world, settings(&s, 1)).unwrap();
     assert_eq!(base.roadmap.component_count(), 2);
     // In the hole: visible from neither start nor goal.
     let hole = Config::from_parts(
@@ -163,7 +165,7 @@ fn range_limits_every_extension() {
     let s = scene("wall_hole");
     let mut st = settings(&s, 4);
     st.range = Some(0.1);
-    let mut b = BiRrt::new(s.clone(), st).unwrap();
+    let mut b = BiRrt::new(Problem::of(&s), &s.world, st).unwrap();
     for _ in 0..2000 {
         b.step();
     }
@@ -233,7 +235,7 @@ fn no_accepted_edge_crosses_a_wall_two_resolutions_thick() {
     for part in ["mesh = \"parts/bar.obj\"", "box = [0.004, 0.004, 0.3]"] {
         for wall in &walls {
             let s = Arc::new(thin_wall_scene(part, wall, delta));
-            let v = Validator::new(s.clone(), delta);
+            let v = Validator::for_scene(&s, delta);
             let mut rng = Rng::new(5);
             let (mut tried, mut accepted) = (0, 0);
             while tried < 20_000 {
@@ -267,7 +269,12 @@ fn no_accepted_edge_crosses_a_wall_two_resolutions_thick() {
 #[test]
 fn add_configuration_refuses_configurations_outside_the_bounds() {
     let scene = scene("free");
-    let mut base = PlannerBase::new(scene.clone(), PlannerSettings::for_scene(&scene)).unwrap();
+    let mut base = PlannerBase::new(
+        Problem::of(&scene),
+        &scene.world,
+        PlannerSettings::for_scene(&scene),
+    )
+    .unwrap();
     let space = &scene.space;
     let inside = Config::from_parts(
         Translation3::from((space.min.coords + space.max.coords) / 2.0),

@@ -9,11 +9,10 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use hrrtc_core::collision::{CollisionWorld, Obstacle};
 use hrrtc_core::na::{Translation3, Vector3};
-use hrrtc_core::planner::{PlannerBase, PlannerSettings};
+use hrrtc_core::planner::{PlannerBase, PlannerSettings, Problem};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::{Config, Real};
 
@@ -47,9 +46,9 @@ fn check(scene: Scene) -> Result<(), String> {
     let name = scene.name.clone();
     let settings = PlannerSettings::for_scene(&scene);
     let delta = settings.resolution;
-    let base = PlannerBase::new(Arc::new(scene), settings)
+    let base = PlannerBase::new(Problem::of(&scene), &scene.world, settings)
         .map_err(|e| format!("{name}: the planner refuses the scene: {e}"))?;
-    let scene = &base.scene;
+    let scene = &scene;
     let space = &scene.space;
     let v = &base.validator;
 
@@ -168,8 +167,12 @@ fn shipped_scenes_load_and_their_routes_are_valid_paths() {
 fn the_obstacle_scenes_are_not_solved_by_the_direct_edge() {
     for name in ["wall_hole", "narrow_tunnels", "crossing_planes"] {
         let scene = load(name);
-        let base =
-            PlannerBase::new(Arc::new(scene.clone()), PlannerSettings::for_scene(&scene)).unwrap();
+        let base = PlannerBase::new(
+            Problem::of(&scene),
+            &scene.world,
+            PlannerSettings::for_scene(&scene),
+        )
+        .unwrap();
         assert!(
             !base.validator.edge_is_valid(&scene.start, &scene.goal),
             "{name}: the straight start–goal motion must be blocked"
@@ -264,4 +267,17 @@ fn a_moved_plate_or_a_closed_gap_is_refused() {
     let delta = s.resolution.unwrap();
     s.resolution = Some(delta * 2.0);
     refused(s, "thick");
+}
+
+#[test]
+fn an_stl_part_touches_with_its_distinct_corners() {
+    // plate.stl lists each of its 8 corners once per triangle that meets
+    // there; the contact point is the middle of the nearest corners, so a
+    // corner repeated 6 times must not weigh 6 times.
+    let scene = Scene::load(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/crossing_planes.toml"),
+    )
+    .unwrap();
+    assert!(scene.part_mesh.vertices.len() > 8);
+    assert_eq!(scene.world.part.vertices.len(), 8);
 }

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
-use hrrtc_core::planner::{InteractivePlanner, Planner};
+use hrrtc_core::planner::{InteractivePlanner, Planner, Problem};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::stats::quantile;
 use hrrtc_link::convert::pose_from_config;
@@ -208,7 +208,8 @@ struct Report {
 /// Iterations per second of the planner on its own, from a fresh roadmap.
 fn alone(scene: &Scene, params: &PlannerParams, run_for: Duration) -> anyhow::Result<f64> {
     let mut planner = InteractivePlanner::new(
-        Arc::new(scene.clone()),
+        Problem::of(scene),
+        &scene.world,
         params.planner(scene),
         params.interactive(),
     )?;

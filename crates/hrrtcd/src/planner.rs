@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
 use hrrtc_core::operator::OperatorState;
-use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, SourceCounters};
+use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, Problem, SourceCounters};
 use hrrtc_link::convert::{pose_from_config, wide};
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
 use hrrtc_proto::{ErrorCode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status};
@@ -135,7 +135,7 @@ impl PlannerThread {
                 // The planner's own checks of the start and goal, before the
                 // scene replaces the current one.
                 let scene = ctx.scene.clone();
-                PlannerBase::new(scene.clone(), s.params.planner(&scene))
+                PlannerBase::new(Problem::of(&scene), &scene.world, s.params.planner(&scene))
                     .map_err(|e| (ErrorCode::SceneError, e.to_string()))?;
                 tracing::info!(scene = %scene.name, "scene loaded");
                 self.shared.set_scene(ctx.clone());
@@ -151,8 +151,13 @@ impl PlannerThread {
                     // and move the roadmap (the base) into it.
                     let scene = ctx.scene.clone();
                     let settings = s.params.planner(&scene);
-                    let mut fresh = InteractivePlanner::new(scene, settings, p.interactive())
-                        .map_err(|e| (ErrorCode::InvalidParam, e.to_string()))?;
+                    let mut fresh = InteractivePlanner::new(
+                        Problem::of(&scene),
+                        &scene.world,
+                        settings,
+                        p.interactive(),
+                    )
+                    .map_err(|e| (ErrorCode::InvalidParam, e.to_string()))?;
                     std::mem::swap(fresh.base_mut(), run.planner.base_mut());
                     run.carried += *run.planner.counters();
                     fresh.set_operator_state(s.operator);
@@ -206,8 +211,13 @@ impl PlannerThread {
         }
         let scene = ctx.scene.clone();
         let settings = s.params.planner(&scene);
-        let mut planner = InteractivePlanner::new(scene, settings, s.params.interactive())
-            .map_err(|e| (ErrorCode::Internal, e.to_string()))?;
+        let mut planner = InteractivePlanner::new(
+            Problem::of(&scene),
+            &scene.world,
+            settings,
+            s.params.interactive(),
+        )
+        .map_err(|e| (ErrorCode::Internal, e.to_string()))?;
         planner.set_operator_state(s.operator);
         s.run = Some(Run {
             planner,

@@ -24,11 +24,7 @@ pub struct SceneCtx {
 
 impl SceneCtx {
     pub fn new(scene: Scene) -> Self {
-        let detector = ContactDetector::new(
-            &scene.world,
-            &scene.part_mesh.vertices,
-            DEFAULT_CONTACT_THRESHOLD,
-        );
+        let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
         SceneCtx {
             scene: Arc::new(scene),
             detector,

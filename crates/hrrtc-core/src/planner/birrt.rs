@@ -3,10 +3,8 @@
 //! start tree and the goal tree towards it (each keeping the valid part up to
 //! the first collision) and tries to join the two new nodes.
 
-use std::sync::Arc;
-
-use super::{Planner, PlannerBase, PlannerError, PlannerSettings};
-use crate::scene::Scene;
+use super::{Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
+use crate::collision::CollisionWorld;
 use crate::Config;
 
 pub struct BiRrt {
@@ -15,9 +13,13 @@ pub struct BiRrt {
 }
 
 impl BiRrt {
-    pub fn new(scene: Arc<Scene>, settings: PlannerSettings) -> Result<Self, PlannerError> {
+    pub fn new(
+        problem: Problem,
+        world: &CollisionWorld,
+        settings: PlannerSettings,
+    ) -> Result<Self, PlannerError> {
         Ok(BiRrt {
-            base: PlannerBase::new(scene, settings)?,
+            base: PlannerBase::new(problem, world, settings)?,
             tried_direct: false,
         })
     }
@@ -40,7 +42,7 @@ impl BiRrt {
         let b = &mut self.base;
         if !self.tried_direct {
             self.tried_direct = true;
-            let (s, g) = (b.scene.start, b.scene.goal);
+            let (s, g) = (b.problem.start, b.problem.goal);
             if b.validator.edge_is_valid(&s, &g) {
                 b.roadmap.connect(b.start, b.goal);
                 return;
@@ -89,7 +91,7 @@ impl Planner for BiRrt {
             return;
         }
         self.base.iterations += 1;
-        let q_rand = self.base.scene.space.sample_uniform(&mut self.base.rng);
+        let q_rand = self.base.problem.space.sample_uniform(&mut self.base.rng);
         self.step_towards(&q_rand);
     }
 }

@@ -16,14 +16,12 @@
 //! q_device makes an idle iteration, counted apart. Without an operator state
 //! (no device, or a stale link) every iteration is a machine one.
 
-use std::sync::Arc;
-
-use super::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings};
+use super::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
+use crate::collision::CollisionWorld;
 use crate::contact_shooter::{ContactShooter, Rejection, ShooterKind, ShooterParams};
 use crate::haptic_sampling::{Ellipse, EllipseParams};
 use crate::operator::OperatorState;
 use crate::rng::Rng;
-use crate::scene::Scene;
 use crate::{Config, Real};
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -128,8 +126,11 @@ pub struct InteractivePlanner {
 }
 
 impl InteractivePlanner {
+    /// H-RRT-C (or I-RRT-C) for `problem` in `world`, whose part and
+    /// obstacles also give the contact shooter its surfaces.
     pub fn new(
-        scene: Arc<Scene>,
+        problem: Problem,
+        world: &CollisionWorld,
         planner: PlannerSettings,
         settings: InteractiveSettings,
     ) -> Result<Self, PlannerError> {
@@ -143,9 +144,13 @@ impl InteractivePlanner {
             )));
         }
         let seed = planner.seed;
-        let base = PlannerBase::new(scene, planner)?;
-        let shooter =
-            ContactShooter::new(settings.shooter, settings.shooter_params, &base.validator);
+        let base = PlannerBase::new(problem, world, planner)?;
+        let shooter = ContactShooter::new(
+            settings.shooter,
+            settings.shooter_params,
+            world,
+            &base.validator,
+        );
         Ok(InteractivePlanner {
             birrt: BiRrt::from_base(base),
             settings,
@@ -243,7 +248,7 @@ impl InteractivePlanner {
             .unwrap_or(base.settings.resolution);
         if self
             .last_device
-            .is_some_and(|last| base.scene.space.distance(&last, &q) <= min)
+            .is_some_and(|last| base.problem.space.distance(&last, &q) <= min)
         {
             self.counters.operator_unchanged += 1;
             return;
@@ -263,7 +268,7 @@ impl InteractivePlanner {
         // BiRRT's own iteration, drawn from the same stream as BiRrt::step.
         let base = self.birrt.base_mut();
         base.iterations += 1;
-        let q_rand = base.scene.space.sample_uniform(&mut base.rng);
+        let q_rand = base.problem.space.sample_uniform(&mut base.rng);
         self.birrt.step_towards(&q_rand);
         self.counters.random.drawn += 1;
         if self.birrt.base().roadmap.node_count() > before {

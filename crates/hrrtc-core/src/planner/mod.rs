@@ -1,8 +1,11 @@
 //! Sampling-based planners on one roadmap type.
 //!
-//! `PlannerBase` plays the part of HPP's PathPlanner: it owns the problem (the
-//! scene, the validator, the start and goal nodes) and the roadmap being
-//! grown, and offers the two ways a configuration enters the roadmap:
+//! A planner is given a [`Problem`] (the configuration space, the start and
+//! the goal, as OMPL's problem definition) and the state validity checker
+//! (the part and obstacles of a `CollisionWorld`), not a whole scene: a
+//! caller can plan in a world of its own making. `PlannerBase` plays the part
+//! of HPP's PathPlanner: it owns the problem, the motion validator it builds
+//! on the checker, the start and goal nodes and the roadmap being grown, and offers the two ways a configuration enters the roadmap:
 //! `extend` (RRT's steering towards a sample, keeping the valid part) and
 //! `add_configuration` (the paper's Add_Tree). `Rrt` and `BiRrt` are the
 //! automatic planners; `InteractivePlanner` (the paper's Algorithm 2) builds
@@ -12,7 +15,6 @@ mod birrt;
 mod interactive;
 mod rrt;
 
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 pub use birrt::BiRrt;
@@ -22,10 +24,12 @@ pub use interactive::{
 };
 pub use rrt::Rrt;
 
+use crate::collision::CollisionWorld;
 use crate::path::{self, Path};
 use crate::rng::Rng;
 use crate::roadmap::{NodeId, Roadmap};
 use crate::scene::Scene;
+use crate::space::ConfigSpace;
 use crate::validation::{EdgeCheck, Validator, DEFAULT_RESOLUTION};
 use crate::{Config, Real};
 
@@ -83,9 +87,28 @@ pub enum PlannerError {
     Setting(String),
 }
 
+/// What to plan: in which space, from where, to where.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    pub space: ConfigSpace,
+    pub start: Config,
+    pub goal: Config,
+}
+
+impl Problem {
+    /// A scene's space, start and goal.
+    pub fn of(scene: &Scene) -> Problem {
+        Problem {
+            space: scene.space.clone(),
+            start: scene.start,
+            goal: scene.goal,
+        }
+    }
+}
+
 /// The problem and the roadmap being grown.
 pub struct PlannerBase {
-    pub scene: Arc<Scene>,
+    pub problem: Problem,
     pub settings: PlannerSettings,
     pub validator: Validator,
     pub roadmap: Roadmap,
@@ -105,7 +128,13 @@ pub struct Added {
 }
 
 impl PlannerBase {
-    pub fn new(scene: Arc<Scene>, settings: PlannerSettings) -> Result<Self, PlannerError> {
+    /// The base for `problem` with the states that `world` says are free
+    /// (edges validated at the settings' δ).
+    pub fn new(
+        problem: Problem,
+        world: &CollisionWorld,
+        settings: PlannerSettings,
+    ) -> Result<Self, PlannerError> {
         let ok = |v: Real| v.is_finite() && v > 0.0;
         if !ok(settings.resolution) {
             return Err(PlannerError::Setting(format!(
@@ -114,7 +143,8 @@ impl PlannerBase {
             )));
         }
         // One edge across the workspace must stay a bounded number of checks.
-        let diagonal = scene.space.extent() + std::f32::consts::PI * scene.space.radius;
+        let space = &problem.space;
+        let diagonal = space.extent() + std::f32::consts::PI * space.radius;
         if diagonal / settings.resolution > MAX_STEPS_PER_EDGE {
             return Err(PlannerError::Setting(format!(
                 "resolution {} m is too fine for a workspace {diagonal:.1} m across (more than {MAX_STEPS_PER_EDGE:e} checks per edge)",
@@ -134,8 +164,8 @@ impl PlannerBase {
         if !(0.0..=1.0).contains(&settings.goal_bias) {
             return Err(PlannerError::Setting("goal bias must lie in [0, 1]".into()));
         }
-        let validator = Validator::new(scene.clone(), settings.resolution);
-        for (which, q) in [("start", &scene.start), ("goal", &scene.goal)] {
+        let validator = Validator::new(world, space.clone(), settings.resolution);
+        for (which, q) in [("start", &problem.start), ("goal", &problem.goal)] {
             if let Some(obstacle) = validator.blocking_obstacle(q) {
                 return Err(PlannerError::EndpointInvalid {
                     which,
@@ -144,12 +174,12 @@ impl PlannerBase {
                 });
             }
         }
-        let mut roadmap = Roadmap::new(scene.space.clone());
-        let start = roadmap.add_node(scene.start);
-        let goal = roadmap.add_node(scene.goal);
+        let mut roadmap = Roadmap::new(space.clone());
+        let start = roadmap.add_node(problem.start);
+        let goal = roadmap.add_node(problem.goal);
         Ok(PlannerBase {
             rng: Rng::new(settings.seed),
-            scene,
+            problem,
             settings,
             validator,
             roadmap,
@@ -170,7 +200,7 @@ impl PlannerBase {
     /// the part around the scene) is refused like one in collision, so that
     /// every node is a configuration of the problem.
     pub fn add_configuration(&mut self, q: &Config) -> Added {
-        if !self.scene.space.contains(q) || !self.validator.is_free(q) {
+        if !self.problem.space.contains(q) || !self.validator.is_free(q) {
             return Added {
                 node: None,
                 connections: 0,
@@ -216,7 +246,7 @@ impl PlannerBase {
         target_node: Option<NodeId>,
     ) -> Option<NodeId> {
         let a = *self.roadmap.config(from);
-        let space = &self.scene.space;
+        let space = &self.problem.space;
         let d = space.distance(&a, target);
         let (goal, truncated) = match self.settings.range {
             Some(r) if d > r => (space.interpolate(&a, target, r / d), true),

@@ -1,18 +1,20 @@
 //! RRT with goal bias (LaValle 1998): one tree grown from the start.
 
-use std::sync::Arc;
-
-use super::{Planner, PlannerBase, PlannerError, PlannerSettings};
-use crate::scene::Scene;
+use super::{Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
+use crate::collision::CollisionWorld;
 
 pub struct Rrt {
     base: PlannerBase,
 }
 
 impl Rrt {
-    pub fn new(scene: Arc<Scene>, settings: PlannerSettings) -> Result<Self, PlannerError> {
+    pub fn new(
+        problem: Problem,
+        world: &CollisionWorld,
+        settings: PlannerSettings,
+    ) -> Result<Self, PlannerError> {
         Ok(Rrt {
-            base: PlannerBase::new(scene, settings)?,
+            base: PlannerBase::new(problem, world, settings)?,
         })
     }
 }
@@ -34,9 +36,9 @@ impl Planner for Rrt {
         b.iterations += 1;
         let towards_goal = b.rng.uniform() < b.settings.goal_bias;
         let (target, target_node) = if towards_goal {
-            (b.scene.goal, Some(b.goal))
+            (b.problem.goal, Some(b.goal))
         } else {
-            (b.scene.space.sample_uniform(&mut b.rng), None)
+            (b.problem.space.sample_uniform(&mut b.rng), None)
         };
         let tree = b.roadmap.component_of(b.start);
         if let Some((near, _)) = b.roadmap.nearest_in(tree, &target) {

@@ -39,13 +39,9 @@ enum Command {
 fn main() -> ExitCode {
     hrrtc_link::logging::init("warn");
     // Usage errors exit 1 like every other error: 2 means "not solved".
-    let cli = match Cli::try_parse() {
+    let cli = match hrrtc_link::logging::parse_args::<Cli>() {
         Ok(cli) => cli,
-        Err(e) => {
-            let code = if e.use_stderr() { 1 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
-        }
+        Err(code) => return code,
     };
     let result = match cli.command {
         Command::Plan(args) => commands::plan::run(args),

@@ -21,9 +21,9 @@ use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::{unit_quaternion, Scene};
 use hrrtc_core::validation::Validator;
 use hrrtc_core::{Config, Real};
+use hrrtc_link::convert::pose_from_config;
+use hrrtc_proto::Pose;
 use serde::Serialize;
-
-use super::plan::PoseJson;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -74,7 +74,7 @@ fn numbers<const N: usize>(what: &str, text: &str) -> anyhow::Result<[Real; N]> 
 
 #[derive(Serialize)]
 struct Accepted {
-    pose: PoseJson,
+    pose: Pose,
     point: [Real; 3],
     distance_to_surface: Real,
 }
@@ -149,7 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let shot = shooter.shoot(&contact, &drawn_in, &pose, &validator, &mut rng);
         match shot.outcome {
             Ok(q) => accepted.push(Accepted {
-                pose: PoseJson::from(&q),
+                pose: pose_from_config(&q),
                 point: arr(&shot.point.coords),
                 distance_to_surface: scene
                     .world

@@ -11,7 +11,9 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem, Rrt};
 use hrrtc_core::scene::Scene;
-use hrrtc_core::{Config, Real};
+use hrrtc_core::Real;
+use hrrtc_link::convert::pose_from_config;
+use hrrtc_proto::Pose;
 use serde::Serialize;
 
 #[derive(clap::Args)]
@@ -55,24 +57,6 @@ enum PlannerKind {
     Birrt,
 }
 
-/// A pose as files and the wire write it.
-#[derive(Serialize)]
-pub struct PoseJson {
-    pub position: [Real; 3],
-    pub orientation: [Real; 4],
-}
-
-impl From<&Config> for PoseJson {
-    fn from(q: &Config) -> Self {
-        let p = q.translation.vector;
-        let r = q.rotation.coords;
-        PoseJson {
-            position: [p.x, p.y, p.z],
-            orientation: [r.x, r.y, r.z, r.w],
-        }
-    }
-}
-
 #[derive(Serialize)]
 struct Report {
     scene: String,
@@ -88,7 +72,7 @@ struct Report {
     path_length: Option<Real>,
     waypoints: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    path: Option<Vec<PoseJson>>,
+    path: Option<Vec<Pose>>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -149,9 +133,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let base = planner.base_mut();
     let path = if solved { base.optimized_path() } else { None };
     let stats = base.stats();
-    let poses: Option<Vec<PoseJson>> = path
+    let poses: Option<Vec<Pose>> = path
         .as_ref()
-        .map(|p| p.waypoints.iter().map(PoseJson::from).collect());
+        .map(|p| p.waypoints.iter().map(pose_from_config).collect());
     if let (Some(out), Some(poses)) = (&args.output, &poses) {
         let text = serde_json::to_string_pretty(poses)?;
         std::fs::write(out, text + "\n")

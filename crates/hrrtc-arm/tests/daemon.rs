@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use hrrtc_link::testing::wait_until;
+use hrrtc_link::testing::{planner_counts, wait_until};
 
 use hrrtc_arm::net::{self, NetArm, NetConfig};
 use hrrtc_arm::operator::{RouteOperator, RouteParams, StillOperator};
@@ -84,22 +84,6 @@ fn next_event(s: &zmq::Socket, timeout: Duration) -> Option<Event> {
     Some(decode_event(&frames).expect("the daemon publishes valid messages"))
 }
 
-/// What the planner counted: frozen once start and goal are connected.
-fn counts(s: &Status) -> impl PartialEq + std::fmt::Debug {
-    (
-        s.state,
-        s.solved,
-        s.iterations,
-        s.nodes,
-        s.edges,
-        s.components,
-        s.collision_checks,
-        s.sources,
-        s.alpha,
-        s.scene.clone(),
-    )
-}
-
 #[test]
 fn daemon_and_arm_solve_wall_hole_and_the_status_stream_matches_the_summary() {
     logs();
@@ -157,7 +141,7 @@ fn daemon_and_arm_solve_wall_hole_and_the_status_stream_matches_the_summary() {
     let summary = daemon.join().unwrap();
 
     assert_eq!(streamed.state, PlannerState::Solved);
-    assert_eq!(counts(&streamed), counts(&summary.status));
+    assert_eq!(planner_counts(&streamed), planner_counts(&summary.status));
     let s = &summary.status;
     assert!(s.nodes >= 2 && s.edges >= 1, "{s:?}");
     assert!(

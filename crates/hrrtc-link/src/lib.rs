@@ -9,7 +9,7 @@
 //! - [`device`]: a device publisher (PUB on the device endpoint).
 //! - [`convert`]: the wire's `f64` poses and vectors from and to the core's
 //!   `f32` types, without single-precision noise in what goes out.
-//! - [`logging`]: the programs' one log set-up.
+//! - [`logging`]: the programs' log set-up and command-line reading.
 //! - `testing` (feature `test-util`): waiting for a condition, watching the
 //!   daemon's streams.
 //!

@@ -1,5 +1,5 @@
-//! The programs' log set-up: `tracing` to stderr, filtered by `RUST_LOG`
-//! when it is set.
+//! The programs' start: `tracing` to stderr, filtered by `RUST_LOG` when it
+//! is set, and the command line read with one exit-code convention.
 
 use tracing_subscriber::EnvFilter;
 
@@ -21,4 +21,15 @@ pub fn init_for_tests() {
         .with_env_filter(filter)
         .with_test_writer()
         .try_init();
+}
+
+/// The command line as `T`, or the exit code to stop with after clap has
+/// printed why: 0 for `--help` and `--version`, 1 for a usage error (the
+/// programs keep 2 for "not solved").
+pub fn parse_args<T: clap::Parser>() -> Result<T, std::process::ExitCode> {
+    T::try_parse().map_err(|e| {
+        let code = if e.use_stderr() { 1 } else { 0 };
+        let _ = e.print();
+        std::process::ExitCode::from(code)
+    })
 }

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use hrrtc_proto::{Event, Topic};
+use hrrtc_proto::{Event, Status, Topic};
 
 use crate::socket::{self, SocketOptions};
 
@@ -57,4 +57,22 @@ impl Watcher {
             }
         }
     }
+}
+
+/// What a status says of the planner's work, which stops changing once
+/// start and goal are connected: two statuses of a solved run, however
+/// taken, agree on it.
+pub fn planner_counts(s: &Status) -> impl PartialEq + std::fmt::Debug {
+    (
+        (
+            s.state,
+            s.solved,
+            s.iterations,
+            s.nodes,
+            s.edges,
+            s.components,
+        ),
+        (s.collision_checks, s.sources, s.elapsed_s, s.alpha),
+        s.scene.clone(),
+    )
 }

@@ -83,13 +83,9 @@ fn parse_shooter(s: &str) -> Result<Shooter, String> {
 
 fn main() -> ExitCode {
     hrrtc_link::logging::init("info");
-    let cli = match Cli::try_parse() {
+    let cli = match hrrtc_link::logging::parse_args::<Cli>() {
         Ok(cli) => cli,
-        Err(e) => {
-            let code = if e.use_stderr() { 1 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
-        }
+        Err(code) => return code,
     };
     let result = match cli.command {
         Some(Command::Bench(args)) => bench::run(args),

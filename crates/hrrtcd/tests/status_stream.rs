@@ -6,23 +6,10 @@ mod common;
 use std::time::Duration;
 
 use common::{wait_until, Control};
-use hrrtc_proto::{Command, Event, Response, Status};
+use hrrtc_link::testing::planner_counts;
+use hrrtc_proto::{Command, Event, Response};
 
 const LONG: Duration = Duration::from_secs(30);
-
-fn counts(s: &Status) -> impl PartialEq + std::fmt::Debug {
-    (
-        s.state,
-        s.iterations,
-        s.nodes,
-        s.edges,
-        s.components,
-        s.collision_checks,
-        s.sources,
-        s.solved,
-        s.elapsed_s,
-    )
-}
 
 #[test]
 fn the_status_stream_and_roadmap_deltas_match_get_status_and_the_summary() {
@@ -65,7 +52,7 @@ fn the_status_stream_and_roadmap_deltas_match_get_status_and_the_summary() {
     }));
     let last = last.unwrap();
     let got = control.status();
-    assert_eq!(counts(&last), counts(&got));
+    assert_eq!(planner_counts(&last), planner_counts(&got));
     // Status counts undirected edges, as the deltas carry them.
     assert_eq!((nodes, edges), (got.nodes, got.edges));
     let Response::GetPath(from_control) = control.ok(Command::GetPath) else {
@@ -74,6 +61,6 @@ fn the_status_stream_and_roadmap_deltas_match_get_status_and_the_summary() {
     assert_eq!(path.unwrap(), from_control);
 
     let summary = daemon.join().unwrap();
-    assert_eq!(counts(&summary.status), counts(&got));
+    assert_eq!(planner_counts(&summary.status), planner_counts(&got));
     assert_eq!(summary.path_waypoints, Some(from_control.waypoints.len()));
 }

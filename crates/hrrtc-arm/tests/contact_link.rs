@@ -177,9 +177,12 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
         "{} of {wanted} nodes received",
         nodes.len()
     );
-    // One delta per 50 ms report at most, whatever the roadmap's growth.
+    // At most 4 deltas per 50 ms report, whatever the roadmap's growth.
     let periods = (started.elapsed().as_secs_f64() / 0.05).ceil() as u64;
-    assert!(deltas <= periods + 2, "{deltas} deltas in {elapsed:?}");
+    assert!(
+        deltas <= 4 * (periods + 2),
+        "{deltas} deltas in {elapsed:?}"
+    );
 
     let d = hrrtc_core::operator::ContactDetector::new(
         &scene.world,

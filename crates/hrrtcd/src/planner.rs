@@ -3,11 +3,12 @@
 //! socket. Each iteration it picks up the newest operator state if there is
 //! one, without waiting; it takes commands from the control thread between
 //! iterations; and about every status period it publishes a snapshot of its
-//! counters and one roadmap delta of the nodes and edges not yet sent,
-//! offered to the publisher without blocking. One delta per period, within
-//! the protocol's per-message limits, keeps the stream at the documented
-//! 20 Hz whatever the planner's speed: a roadmap that grows faster than a
-//! delta carries is sent over the following periods, in order.
+//! counters and the roadmap's nodes and edges not yet sent, offered to the
+//! publisher without blocking: at most four deltas per period, each within
+//! the protocol's per-message limits, so the stream stays under 80 messages
+//! a second whatever the planner's speed, and a roadmap that grows faster
+//! than that carries (20,480 nodes a second) is sent over the following
+//! periods, in order.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -43,6 +44,8 @@ pub struct Order {
 
 /// How often counters and roadmap deltas go out.
 const REPORT_EVERY: Duration = Duration::from_millis(50);
+/// The most roadmap deltas sent in one period.
+const DELTAS_PER_REPORT: usize = 4;
 
 pub struct PlannerThread {
     pub shared: Arc<Shared>,
@@ -122,7 +125,7 @@ impl PlannerThread {
             }
             if Instant::now() >= next_report {
                 self.snapshot(&mut s);
-                self.send_delta(&mut s);
+                self.send_deltas(&mut s);
                 next_report = Instant::now() + REPORT_EVERY;
             }
         }
@@ -294,7 +297,7 @@ impl PlannerThread {
         // The final counters before the state says solved, so that a status
         // saying solved always carries them.
         self.snapshot(s);
-        self.send_delta(s);
+        self.send_deltas(s);
         self.set_state(s, PlannerState::Solved);
     }
 
@@ -330,16 +333,25 @@ impl PlannerThread {
         };
     }
 
-    /// Offers one delta of what the roadmap gained since the last one sent:
-    /// at most a message's worth of nodes, and the edges, in the order they
-    /// were made, whose ends have both been sent.
-    fn send_delta(&self, s: &mut State) {
-        let Some(run) = &mut s.run else { return };
+    /// Offers up to [`DELTAS_PER_REPORT`] deltas of what the roadmap gained
+    /// since the last one sent, each at most a message's worth of nodes and
+    /// the edges, in the order they were made, whose ends have been sent.
+    fn send_deltas(&self, s: &mut State) {
+        for _ in 0..DELTAS_PER_REPORT {
+            if !self.send_delta(s) {
+                return;
+            }
+        }
+    }
+
+    /// Offers the next delta; whether one went out.
+    fn send_delta(&self, s: &mut State) -> bool {
+        let Some(run) = &mut s.run else { return false };
         let roadmap = &run.planner.base().roadmap;
         let (nodes, edges) = (roadmap.nodes(), roadmap.edges());
         let (nodes_end, edges_end) = delta_ends(nodes.len(), edges, run.nodes_sent, run.edges_sent);
         if run.nodes_sent == nodes_end && run.edges_sent == edges_end {
-            return;
+            return false;
         }
         let delta = RoadmapDelta {
             first_node: run.nodes_sent as u64,
@@ -352,10 +364,12 @@ impl PlannerThread {
                 .map(|&(a, b)| [a as u64, b as u64])
                 .collect(),
         };
-        if self.offer(Outgoing::Roadmap(delta)) {
+        let sent = self.offer(Outgoing::Roadmap(delta));
+        if sent {
             run.nodes_sent = nodes_end;
             run.edges_sent = edges_end;
         }
+        sent
     }
 
     /// Hands a message to the publisher if it has room; never waits.

@@ -14,6 +14,8 @@ import sys
 import msgpack
 
 FIXTURES = pathlib.Path(__file__).resolve().parent / "fixtures"
+# The protocol version of the fixtures (PROTOCOL.md, section 3).
+VERSION = 2
 
 
 def same(a, b, where):
@@ -39,8 +41,8 @@ def main():
         decoded = msgpack.unpackb(payload, raw=False, strict_map_key=True)
         twin = json.loads((FIXTURES / f"{name}.json").read_text())
         failures += same(decoded, twin, name)
-        if not isinstance(decoded, dict) or decoded.get("v") != 1:
-            failures.append(f"{name}: not a map with v = 1")
+        if not isinstance(decoded, dict) or decoded.get("v") != VERSION:
+            failures.append(f"{name}: not a map with v = {VERSION}")
     for failure in failures:
         print(failure)
     print(f"{len(names) * (not failures)} passed, {len(failures)} failed")

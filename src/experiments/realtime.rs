@@ -22,6 +22,7 @@ use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
 use hrrtc_core::haptic_sampling::EllipseParams;
 use hrrtc_core::planner::{SourceCounter, SourceCounters};
 use hrrtc_core::scene::Scene;
+use hrrtc_link::convert::wide;
 use hrrtc_proto::{Command, Link, Shooter, SourceCounts};
 use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams};
 
@@ -88,9 +89,9 @@ pub fn run(
             ShooterKind::None => Shooter::None,
         },
         contact: settings.shooter != ShooterKind::None,
-        ellipse_gain: e.gain as f64,
-        ellipse_min_area: e.min_area as f64,
-        ellipse_max_area: e.max_area as f64,
+        ellipse_gain: wide(e.gain),
+        ellipse_min_area: wide(e.min_area),
+        ellipse_max_area: wide(e.max_area),
         seed,
     };
     let daemon = Daemon::start(DaemonConfig {

@@ -75,9 +75,9 @@ impl Default for PlannerParams {
             alpha: InteractiveSettings::default().alpha,
             shooter: Shooter::Hrrtc,
             contact: true,
-            ellipse_gain: e.gain as f64,
-            ellipse_min_area: e.min_area as f64,
-            ellipse_max_area: e.max_area as f64,
+            ellipse_gain: wide(e.gain),
+            ellipse_min_area: wide(e.min_area),
+            ellipse_max_area: wide(e.max_area),
             seed: 1,
         }
     }

@@ -1,0 +1,225 @@
+//! What PROTOCOL.md promises a front-end author, checked over loopback the
+//! way such an author would meet it: contact is the daemon's (the device's
+//! `contact` field is informative), I-RRT-C shows its plane and no ellipse,
+//! a device pose outside the bounds never becomes a node, a refused state is
+//! not counted as missing, and `get_params` says what is in force.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::{Control, Device};
+use hrrtc_proto::{
+    Command, Contact, DeviceState, Event, Feedback, Mode, Params, Pose, Response, Shooter,
+};
+
+const LONG: Duration = Duration::from_secs(20);
+
+/// wall_hole's cube centred `gap` metres in front of the wall's face
+/// (x = -0.025), left of the hole.
+fn before_the_wall(gap: f64) -> Pose {
+    Pose::new([-0.075 - gap, -0.2, 0.0], [0.0, 0.0, 0.0, 1.0])
+}
+
+/// Sends `state` (renumbered) until a feedback answers one of the states
+/// sent, and returns that feedback.
+fn answer(device: &mut Device, watch: &zmq::Socket, state: &DeviceState) -> Feedback {
+    let until = Instant::now() + LONG;
+    let first = device.seq;
+    while Instant::now() < until {
+        device.send_state(state);
+        while let Some(ev) = common::next_event_now(watch) {
+            if let Event::Feedback(f) = ev {
+                if f.device_seq >= first {
+                    return f;
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(4));
+    }
+    panic!("no feedback answered the states sent");
+}
+
+fn set(control: &mut Control, params: Params) {
+    assert!(matches!(
+        control.ok(Command::SetParams(params)),
+        Response::SetParams
+    ));
+}
+
+#[test]
+fn contact_is_the_daemons_and_the_feedback_shows_the_plane_it_samples() {
+    let daemon = common::start(Some("wall_hole"), true);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let watch = common::watcher(&ctx, &e.publish, &["feedback"]);
+    let mut device = Device::new(&ctx, &e.device);
+
+    // 5 mm from the wall, reporting a contact and a 4 N push: the daemon's
+    // geometry says free space.
+    let mut far = DeviceState::resting(0, 0.0, before_the_wall(0.005));
+    far.force = [4.0, 0.0, 0.0];
+    far.contact = Some(Contact {
+        point: [-0.025, -0.2, 0.0],
+        normal: [-1.0, 0.0, 0.0],
+        depth: 0.0,
+    });
+    let f = answer(&mut device, &watch, &far);
+    assert_eq!(f.mode, Mode::Operator, "{f:?}");
+    assert!(f.plane.is_none() && f.ellipse.is_none());
+
+    // 2 mm from the wall (within the 3 mm threshold), reporting nothing, a
+    // wrong normal would not matter either: contact, on the wall's plane.
+    let mut near = DeviceState::resting(0, 0.0, before_the_wall(0.002));
+    near.force = [4.0, 0.0, 0.0];
+    let f = answer(&mut device, &watch, &near);
+    assert_eq!(f.mode, Mode::Contact, "{f:?}");
+    let plane = f.plane.expect("the plane in contact mode");
+    // The daemon's exact contact query, in single precision.
+    let near_to = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-4);
+    assert!(near_to(plane.normal, [-1.0, 0.0, 0.0]), "{plane:?}");
+    // |n.x| ≥ 0.9: t_c is the y axis made orthogonal to n.
+    assert!(near_to(plane.tangent, [0.0, 1.0, 0.0]), "{plane:?}");
+    let ellipse = f.ellipse.expect("an ellipse with the hrrtc shooter");
+    assert_eq!(
+        (ellipse.normal, ellipse.tangent),
+        (plane.normal, plane.tangent)
+    );
+    // A push straight into the wall: a disk whose area is gain × 4 N.
+    assert_eq!(ellipse.phi, 0.0);
+    assert!((ellipse.area - 0.004 * 4.0).abs() < 1e-6, "{ellipse:?}");
+
+    // I-RRT-C samples the whole plane: the plane, and no ellipse.
+    set(
+        &mut control,
+        Params {
+            shooter: Some(Shooter::Irrtc),
+            ..Params::default()
+        },
+    );
+    let f = answer(&mut device, &watch, &near);
+    assert_eq!(f.mode, Mode::Contact, "{f:?}");
+    assert!(near_to(
+        f.plane.expect("the plane").normal,
+        [-1.0, 0.0, 0.0]
+    ));
+    assert!(f.ellipse.is_none(), "{f:?}");
+    daemon.stop();
+}
+
+#[test]
+fn a_device_pose_outside_the_bounds_never_becomes_a_node() {
+    let mut config = common::config(Some("wall_hole"), true);
+    config.params.alpha = 0.0;
+    common::logs();
+    let daemon = hrrtcd::Daemon::start(config).unwrap();
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let watch = common::watcher(&ctx, &e.publish, &["roadmap", "feedback"]);
+    let mut device = Device::new(&ctx, &e.device);
+    // 25 cm beyond bounds.min.x = -0.5, in free space, moving so that each
+    // state is a new q_device.
+    let state = |k: u64| {
+        DeviceState::resting(
+            0,
+            0.0,
+            Pose::new([-0.75, -0.3 + 0.01 * k as f64, 0.0], [0.0, 0.0, 0.0, 1.0]),
+        )
+    };
+    answer(&mut device, &watch, &state(0));
+    let before = control.status().sources.operator;
+    for k in 1..40 {
+        answer(&mut device, &watch, &state(k));
+    }
+    let s = control.status();
+    assert!(
+        s.sources.operator.drawn > before.drawn,
+        "the states were drawn: {s:?}"
+    );
+    assert_eq!(
+        s.sources.operator.accepted, before.accepted,
+        "none became a node: {s:?}"
+    );
+    let mut nodes = 0;
+    while let Some(ev) = common::next_event_now(&watch) {
+        if let Event::Roadmap(d) = ev {
+            for n in d.nodes {
+                nodes += 1;
+                assert!(n.position[0] >= -0.5, "a node outside the bounds: {n:?}");
+            }
+        }
+    }
+    eprintln!("{nodes} roadmap nodes received, all within the bounds");
+    daemon.stop();
+}
+
+#[test]
+fn a_refused_state_is_not_missing_from_the_sequence() {
+    let daemon = common::start(Some("wall_hole"), false);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let watch = common::watcher(&ctx, &e.publish, &["feedback"]);
+    let mut device = Device::new(&ctx, &e.device);
+    let good = DeviceState::resting(0, 0.0, before_the_wall(0.05));
+    answer(&mut device, &watch, &good);
+    let before = control.status().dropped;
+    // seq n: refused (a 2 kN force, which the publisher would not encode,
+    // so written by hand); seq n + 1: valid.
+    let mut bad = serde_json::to_value(DeviceState {
+        seq: device.seq,
+        ..good.clone()
+    })
+    .unwrap();
+    bad["v"] = hrrtc_proto::PROTOCOL_VERSION.into();
+    bad["force"] = serde_json::json!([2000.0, 0.0, 0.0]);
+    let payload = rmp_serde::to_vec_named(&bad).unwrap();
+    device
+        .publisher
+        .socket()
+        .send_multipart([&b"device"[..], &payload], 0)
+        .unwrap();
+    device.seq += 1;
+    let f = answer(&mut device, &watch, &good);
+    let after = control.status().dropped;
+    assert_eq!(after.invalid, before.invalid + 1, "{after:?}");
+    assert_eq!(after.seq_gaps, before.seq_gaps, "{after:?} after {f:?}");
+    daemon.stop();
+}
+
+#[test]
+fn get_params_says_what_is_in_force() {
+    let daemon = common::start(Some("wall_hole"), false);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let values = |control: &mut Control| match control.ok(Command::GetParams) {
+        Response::GetParams(v) => v,
+        other => panic!("get_params answered {other:?}"),
+    };
+    let v = values(&mut control);
+    // common::config sets α = 0.5; the rest are the documented defaults.
+    assert_eq!((v.alpha, v.ellipse_gain, v.seed), (0.5, 0.004, 1));
+    assert_eq!((v.ellipse_min_area, v.ellipse_max_area), (1e-4, 0.1));
+    assert_eq!((v.contact, v.shooter), (true, Shooter::Hrrtc));
+    assert_eq!((v.ellipse_max_phi, v.contact_threshold), (1.0, 0.003));
+    assert_eq!(
+        (v.contact_band, v.yaw_spread, v.tilt_spread),
+        (0.002, 0.2, 0.05)
+    );
+    // wall_hole's file sets no resolution: the default δ.
+    assert_eq!(v.resolution, Some(0.005));
+    set(
+        &mut control,
+        Params {
+            alpha: Some(0.25),
+            shooter: Some(Shooter::None),
+            ..Params::default()
+        },
+    );
+    let v = values(&mut control);
+    assert_eq!((v.alpha, v.shooter), (0.25, Shooter::None));
+    daemon.stop();
+}

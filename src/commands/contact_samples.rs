@@ -146,7 +146,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut rng = Rng::new(args.seed);
     let (mut accepted, mut rejected) = (Vec::new(), 0);
     for _ in 0..args.n {
-        let shot = shooter.shoot(&contact, &drawn_in, &pose, &validator, &mut rng);
+        let shot = shooter.shoot(&contact, Some(&drawn_in), &pose, &validator, &mut rng);
         match shot.outcome {
             Ok(q) => accepted.push(Accepted {
                 pose: pose_from_config(&q),

@@ -235,7 +235,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             );
             let (mut ok, mut bad) = (vec![], vec![]);
             for _ in 0..args.n {
-                let shot = shooter.shoot(&contact, &e, &pose, &validator, &mut rng);
+                let shot = shooter.shoot(&contact, Some(&e), &pose, &validator, &mut rng);
                 let xy = (shot.point.y as f64, shot.point.z as f64);
                 if shot.outcome.is_ok() {
                     ok.push(xy)

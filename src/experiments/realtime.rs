@@ -177,12 +177,14 @@ pub fn run(
         cpu_s,
         iterations: s.iterations,
         nodes: s.nodes as usize,
-        edges: s.edges as usize,
+        // The paper's tables count directed edges, the protocol undirected.
+        edges: 2 * s.edges as usize,
         collision_checks: s.collision_checks,
         counters: SourceCounters {
             random: counter(&s.sources.random),
             operator: counter(&s.sources.operator),
             contact: counter(&s.sources.contact),
+            operator_unchanged: s.sources.unchanged,
             ..SourceCounters::default()
         },
         contact_fraction: stats.contact_ticks as f64 / stats.ticks.max(1) as f64,

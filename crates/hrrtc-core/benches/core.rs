@@ -263,7 +263,7 @@ fn contact() {
         let ok = (0..draws)
             .filter(|_| {
                 shooter
-                    .shoot(&contact, &ellipse, &on, &validator, &mut rng)
+                    .shoot(&contact, Some(&ellipse), &on, &validator, &mut rng)
                     .outcome
                     .is_ok()
             })

@@ -76,7 +76,8 @@ pub enum Rejection {
     /// No obstacle within the band even when pushed in (the point is off the
     /// surface's edge, in the air).
     Floating,
-    /// I-RRT-C found no point of the plane inside the bounds.
+    /// I-RRT-C found no point of the plane inside the bounds, or H-RRT-C
+    /// was given no ellipse.
     NoPoint,
 }
 
@@ -120,17 +121,24 @@ impl ContactShooter {
     }
 
     /// Draws one contact configuration (Algorithm 1, line 7): for H-RRT-C a
-    /// point of `ellipse`, HapticSampling's ellipse for `contact`.
+    /// point of `ellipse`, HapticSampling's ellipse for `contact` (without
+    /// one, nothing is drawn: `Rejection::NoPoint`).
     pub fn shoot(
         &self,
         contact: &Contact,
-        ellipse: &Ellipse,
+        ellipse: Option<&Ellipse>,
         q_device: &Config,
         validator: &Validator,
         rng: &mut Rng,
     ) -> Shot {
         match self.kind {
             ShooterKind::Hrrtc => {
+                let Some(ellipse) = ellipse else {
+                    return Shot {
+                        point: contact.point,
+                        outcome: Err(Rejection::NoPoint),
+                    };
+                };
                 let point = ellipse.sample(rng);
                 let orientation = if self.params.fixed_orientation {
                     contact.start_orientation

@@ -416,7 +416,7 @@ fn accepted_contact_configurations_are_free_and_within_the_band_on_a_tilted_face
         let ellipse = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
         for _ in 0..2000 {
             match shooter
-                .shoot(&contact, &ellipse, &on, &validator, &mut rng)
+                .shoot(&contact, Some(&ellipse), &on, &validator, &mut rng)
                 .outcome
             {
                 Ok(q) => {
@@ -448,7 +448,7 @@ fn accepted_contact_configurations_are_free_and_within_the_band_on_a_tilted_face
             let shot = (0..200)
                 .find_map(|_| {
                     shooter
-                        .shoot(&contact, &ellipse, &on, &validator, &mut rng)
+                        .shoot(&contact, Some(&ellipse), &on, &validator, &mut rng)
                         .outcome
                         .ok()
                 })

@@ -44,14 +44,12 @@ impl ControlClient {
         &self.endpoint
     }
 
-    fn no_reply(&mut self) -> LinkError {
-        // A REQ socket that sent and got nothing cannot send again.
+    /// A fresh socket, for one left mid-exchange: a REQ socket that sent
+    /// and got no reply cannot send again. Should opening fail, the next
+    /// request reports it.
+    fn reopen(&mut self) {
         if let Ok(s) = Self::open(&self.ctx, &self.endpoint) {
             self.socket = s;
-        }
-        LinkError::NoReply {
-            endpoint: self.endpoint.clone(),
-            timeout: self.timeout,
         }
     }
 
@@ -59,16 +57,23 @@ impl ControlClient {
     /// as a reply; for requests built by hand.
     pub fn raw(&mut self, frames: &[&[u8]]) -> Result<Reply, LinkError> {
         let endpoint = self.endpoint.clone();
-        self.socket
-            .send_multipart(frames.iter(), 0)
-            .map_err(socket_error("cannot send to", &endpoint))?;
-        if !socket::readable(&self.socket, self.timeout) {
-            return Err(self.no_reply());
-        }
-        let bytes = self
+        let exchanged = self
             .socket
-            .recv_bytes(zmq::DONTWAIT)
-            .map_err(socket_error("cannot receive from", &endpoint))?;
+            .send_multipart(frames.iter(), 0)
+            .map_err(socket_error("cannot send to", &endpoint))
+            .and_then(|()| {
+                if socket::readable(&self.socket, self.timeout) {
+                    self.socket
+                        .recv_bytes(zmq::DONTWAIT)
+                        .map_err(socket_error("cannot receive from", &endpoint))
+                } else {
+                    Err(LinkError::NoReply {
+                        endpoint: endpoint.clone(),
+                        timeout: self.timeout,
+                    })
+                }
+            });
+        let bytes = exchanged.inspect_err(|_| self.reopen())?;
         decode(&bytes).map_err(|e| LinkError::BadReply {
             endpoint,
             reason: e.to_string(),

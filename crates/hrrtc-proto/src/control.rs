@@ -99,7 +99,7 @@ impl Command {
         match self {
             Command::Hello { client } => check::text("client", client, false),
             Command::LoadScene { path } => check::text("path", path, false),
-            Command::SetParams(p) => p.validate(),
+            Command::SetParams(p) => p.check(),
             _ => Ok(()),
         }
     }
@@ -150,7 +150,9 @@ impl Params {
     /// The range of `ellipse_max_area` (m²); `ellipse_min_area` may also be 0.
     pub const AREA_RANGE: (f64, f64) = (1e-12, 1e6);
 
-    fn validate(&self) -> Result<(), Invalid> {
+    /// The ranges of PROTOCOL.md section 10 for the values given, and the
+    /// two area limits' order when both are.
+    pub fn check(&self) -> Result<(), Invalid> {
         if let Some(a) = self.alpha {
             check::in_range("alpha", a, 0.0, 1.0)?;
         }
@@ -427,7 +429,8 @@ impl Rejection {
 /// Decodes a control request, or says what to reply to a frame that is not
 /// one. Checks, in order: size, one map, `v`, `id`, `cmd`, the command's
 /// argument keys (an unknown key is refused, so a misspelt parameter is never
-/// silently ignored), their types, then their values.
+/// silently ignored), a `shooter` string that names no shooter
+/// (`invalid_param`), the arguments' types, then their values.
 pub fn decode_request(payload: &[u8]) -> Result<Request, Rejection> {
     let head = read_head(Request::KIND, payload).map_err(|cause| Rejection::new(None, cause))?;
     head.check_version()

@@ -389,18 +389,17 @@ fn validate_device_state(s: &DeviceState) -> Result<(), Invalid> {
     }
 }
 
-/// A unit normal and a unit direction perpendicular to it.
+/// A unit normal and a unit direction perpendicular to it (the fields'
+/// names given whole, so that a valid message costs no allocation).
 fn normal_and_axis(
-    field: &str,
-    normal: &Vec3,
-    axis_name: &str,
-    axis: &Vec3,
+    (normal_field, normal): (&str, &Vec3),
+    (axis_field, axis): (&str, &Vec3),
 ) -> Result<(), Invalid> {
-    check::unit_vector(&format!("{field}.normal"), normal)?;
-    check::unit_vector(&format!("{field}.{axis_name}"), axis)?;
+    check::unit_vector(normal_field, normal)?;
+    check::unit_vector(axis_field, axis)?;
     if check::dot(normal, axis).abs() > check::UNIT_VECTOR_TOLERANCE {
         return Err(invalid(
-            format!("{field}.{axis_name}"),
+            axis_field,
             Problem::Inconsistent("not perpendicular to the normal"),
         ));
     }
@@ -414,12 +413,13 @@ fn validate_feedback(f: &Feedback) -> Result<(), Invalid> {
     check::vector("torque", &f.torque, check::MAX_TORQUE_NM)?;
     if let Some(p) = &f.plane {
         check::position("plane.point", &p.point)?;
-        normal_and_axis("plane", &p.normal, "tangent", &p.tangent)?;
+        normal_and_axis(("plane.normal", &p.normal), ("plane.tangent", &p.tangent))?;
     }
     if let Some(e) = &f.ellipse {
         check::position("ellipse.center", &e.center)?;
-        normal_and_axis("ellipse", &e.normal, "tangent", &e.tangent)?;
-        normal_and_axis("ellipse", &e.normal, "major_axis", &e.major_axis)?;
+        let normal = ("ellipse.normal", &e.normal);
+        normal_and_axis(normal, ("ellipse.tangent", &e.tangent))?;
+        normal_and_axis(normal, ("ellipse.major_axis", &e.major_axis))?;
         check::in_range(
             "ellipse.semi_major",
             e.semi_major,

@@ -99,35 +99,20 @@ impl PlannerParams {
         Ok(n)
     }
 
-    /// The ranges of PROTOCOL.md section 10, for values from flags or files.
+    /// The ranges of PROTOCOL.md section 10, for values from flags or files:
+    /// the protocol's own check of `set_params`, on every value.
     pub fn check(&self) -> Result<(), String> {
-        let pos = |x: f64| x.is_finite() && x > 0.0;
-        hrrtc_core::planner::check_alpha(self.alpha).map_err(|e| e.to_string())?;
-        if !pos(self.ellipse_gain) {
-            return Err(format!(
-                "ellipse_gain must be > 0, got {}",
-                self.ellipse_gain
-            ));
+        Params {
+            alpha: Some(self.alpha),
+            ellipse_gain: Some(self.ellipse_gain),
+            ellipse_min_area: Some(self.ellipse_min_area),
+            ellipse_max_area: Some(self.ellipse_max_area),
+            contact: Some(self.contact),
+            shooter: Some(self.shooter),
+            seed: Some(self.seed),
         }
-        if !(self.ellipse_min_area.is_finite() && self.ellipse_min_area >= 0.0) {
-            return Err(format!(
-                "ellipse_min_area must be ≥ 0, got {}",
-                self.ellipse_min_area
-            ));
-        }
-        if !pos(self.ellipse_max_area) {
-            return Err(format!(
-                "ellipse_max_area must be > 0, got {}",
-                self.ellipse_max_area
-            ));
-        }
-        if self.ellipse_min_area > self.ellipse_max_area {
-            return Err(format!(
-                "ellipse_min_area {} is larger than ellipse_max_area {}",
-                self.ellipse_min_area, self.ellipse_max_area
-            ));
-        }
-        Ok(())
+        .check()
+        .map_err(|e| e.to_string())
     }
 
     /// The contact shooter in effect: none when contact sampling is off.

@@ -88,8 +88,11 @@ struct Refused {
 /// The checks of PROTOCOL.md section 11, then the scene's bounds.
 fn accept(shared: &Shared, r: &Received) -> Result<DeviceState, Refused> {
     let state: DeviceState = r.stream().map_err(|error| {
+        // A device message refused for its content still arrived; one on
+        // another topic, or not in two frames, is not a device state.
         let seq = match (&error, &r.frames[..]) {
-            (DecodeError::Invalid { .. }, [_, payload]) => peek_seq(payload),
+            (DecodeError::UnknownTopic { .. }, _) => None,
+            (_, [_, payload]) if r.complete() => peek_seq(payload),
             _ => None,
         };
         Refused { error, seq }

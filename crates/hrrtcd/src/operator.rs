@@ -137,7 +137,8 @@ impl OperatorThread {
                 major_axis: unit3(&e.major_axis),
                 semi_major: wide(e.semi_major),
                 semi_minor: wide(e.semi_minor),
-                theta: wide(e.theta),
+                // atan2 in f32 can return π rounded up, past the range.
+                theta: wide(e.theta).clamp(-std::f64::consts::PI, std::f64::consts::PI),
                 phi: wide(e.phi),
                 area: wide(e.area()),
             });

@@ -18,7 +18,7 @@ use hrrtc_core::operator::OperatorState;
 use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, Problem, SourceCounters};
 use hrrtc_link::convert::{pose_from_config, wide};
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
-use hrrtc_proto::{ErrorCode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status};
+use hrrtc_proto::{ErrorCode, Path, PlannerState, SourceCounts, Sources, Status};
 
 use crate::config::PlannerParams;
 use crate::latest::{lock, Latest};
@@ -118,8 +118,9 @@ impl PlannerThread {
                 if let Some(run) = &mut s.run {
                     run.planner.step();
                     if run.planner.base().solved() {
+                        // It reports the final counters and deltas itself.
                         self.solved(&mut s);
-                        next_report = Instant::now();
+                        next_report = Instant::now() + REPORT_EVERY;
                     }
                 }
             }
@@ -147,8 +148,10 @@ impl PlannerThread {
                 Ok(())
             }
             Command::SetParams(p) => {
-                let rebuild = p.interactive().shooter != s.params.interactive().shooter
-                    || p.ellipse() != s.params.ellipse();
+                // The ellipse's parameters act in the operator thread, where
+                // the ellipse is computed: only a new shooter needs a new
+                // planner (whose random streams then start afresh).
+                let rebuild = p.interactive().shooter != s.params.interactive().shooter;
                 if let (true, Some(run), Some(ctx)) = (rebuild, s.run.as_mut(), &s.scene) {
                     // The shooter is built with the planner: build a new one
                     // and move the roadmap (the base) into it.
@@ -246,7 +249,11 @@ impl PlannerThread {
         self.set_state(s, PlannerState::Idle);
         *lock(&self.shared.snapshot) = Status::default();
         // A new roadmap, with no nodes yet.
-        self.offer(Outgoing::Roadmap(RoadmapDelta::default()));
+        self.offer(Outgoing::Roadmap {
+            first_node: 0,
+            nodes: Vec::new(),
+            edges: Vec::new(),
+        });
     }
 
     fn set_state(&self, s: &mut State, state: PlannerState) {
@@ -353,18 +360,18 @@ impl PlannerThread {
         if run.nodes_sent == nodes_end && run.edges_sent == edges_end {
             return false;
         }
-        let delta = RoadmapDelta {
+        let delta = Outgoing::Roadmap {
             first_node: run.nodes_sent as u64,
             nodes: nodes[run.nodes_sent..nodes_end]
                 .iter()
-                .map(|n| pose_from_config(&n.config))
+                .map(|n| n.config)
                 .collect(),
             edges: edges[run.edges_sent..edges_end]
                 .iter()
                 .map(|&(a, b)| [a as u64, b as u64])
                 .collect(),
         };
-        let sent = self.offer(Outgoing::Roadmap(delta));
+        let sent = self.offer(delta);
         if sent {
             run.nodes_sent = nodes_end;
             run.edges_sent = edges_end;
@@ -420,7 +427,7 @@ mod tests {
         // 3000 nodes, each joined to an earlier one as the planner joins
         // them, and a few more edges between old nodes.
         let nodes = 3000;
-        let mut edges: Vec<(usize, usize)> = (1..nodes).map(|n| (n, (n * 7) % n)).collect();
+        let mut edges: Vec<(usize, usize)> = (1..nodes).map(|n| (n, n / 2)).collect();
         edges.extend((0..500).map(|k| (k, k + 1)));
         let (mut nodes_sent, mut edges_sent, mut deltas) = (0, 0, 0);
         while (nodes_sent, edges_sent) != (nodes, edges.len()) {

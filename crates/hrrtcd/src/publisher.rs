@@ -10,6 +10,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError};
+use hrrtc_core::Config;
+use hrrtc_link::convert::pose_from_config;
 use hrrtc_link::socket::send_frames;
 use hrrtc_proto::{encode_stream, Feedback, RoadmapDelta, StreamMessage};
 
@@ -19,8 +21,13 @@ use crate::shared::Shared;
 pub enum Outgoing {
     /// Boxed: feedback is the largest message and the most frequent.
     Feedback(Box<Feedback>),
-    /// One delta within the protocol's limits.
-    Roadmap(RoadmapDelta),
+    /// One delta within the protocol's limits, its nodes still the core's
+    /// configurations: they are converted here, off the planner's thread.
+    Roadmap {
+        first_node: u64,
+        nodes: Vec<Config>,
+        edges: Vec<[u64; 2]>,
+    },
     /// A message already encoded as its two frames (the path).
     Encoded([Vec<u8>; 2]),
 }
@@ -57,7 +64,15 @@ impl Publisher {
             let wait = next_status.saturating_duration_since(Instant::now());
             match self.input.recv_timeout(wait.min(Duration::from_millis(50))) {
                 Ok(Outgoing::Feedback(f)) => self.send(f.as_ref()),
-                Ok(Outgoing::Roadmap(d)) => self.send(&d),
+                Ok(Outgoing::Roadmap {
+                    first_node,
+                    nodes,
+                    edges,
+                }) => self.send(&RoadmapDelta {
+                    first_node,
+                    nodes: nodes.iter().map(pose_from_config).collect(),
+                    edges,
+                }),
                 Ok(Outgoing::Encoded(frames)) => self.send_encoded(&frames),
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,

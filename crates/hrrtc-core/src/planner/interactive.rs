@@ -209,15 +209,13 @@ impl InteractivePlanner {
     }
 
     fn contact_iteration(&mut self, state: OperatorState) {
-        let (Some(contact), Some(ellipse)) = (state.contact, state.ellipse) else {
-            return;
-        };
+        let Some(contact) = state.contact else { return };
         self.mode = Some(Mode::Contact);
         self.counters.contact.drawn += 1;
         let base = self.birrt.base_mut();
         let shot = self.shooter.shoot(
             &contact,
-            &ellipse,
+            state.ellipse.as_ref(),
             &state.q_device,
             &base.validator,
             &mut self.contact_rng,

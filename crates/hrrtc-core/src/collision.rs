@@ -2,9 +2,19 @@
 //!
 //! A bounding-volume hierarchy over the obstacles' world boxes is the broad
 //! phase, so a check costs according to the geometry near the part, not to the
-//! number of obstacles; parry3d's exact tests are the narrow phase. Surface
-//! tests alone miss a part wholly inside a mesh obstacle (or an obstacle wholly
-//! inside the part), so closed meshes are also tested for containment.
+//! number of obstacles. The narrow phase is parry3d's exact tests where a box
+//! is involved, and a traversal of both triangle trees ([`crate::mesh_pair`])
+//! between meshes. Surface tests alone miss a part wholly inside a solid
+//! (or a solid wholly inside the part), so solids are also tested for
+//! containment; which meshes are solids is [`crate::solidity`]'s decision.
+//!
+//! An obstacle may carry a margin: it then stands for every point within
+//! that distance of it, exactly (the distance between the triangles), which
+//! is how mesh obstacles are grown for edge validation and for the contact
+//! band. Box obstacles are grown into larger boxes instead, which is faster
+//! and only more cautious.
+
+use std::sync::Arc;
 
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
@@ -13,19 +23,27 @@ use parry3d::query;
 use parry3d::shape::{Cuboid, SharedShape, TriMesh, TriMeshFlags};
 
 use crate::mesh::Mesh;
+use crate::mesh_pair;
 use crate::na::{Isometry3, Point3, Unit, Vector3};
+use crate::solidity::{self, Solidity};
+use crate::triangle_distance as td;
 use crate::{Config, Real};
 
 /// A shape that keeps what the containment test needs.
 #[derive(Clone)]
 pub struct Solid {
+    /// parry3d's shape: a cuboid for boxes, the triangle mesh for meshes.
     pub shape: SharedShape,
+    /// The shape as triangles (a box's twelve), for the mesh–mesh queries.
+    pub triangles: Arc<TriMesh>,
     /// A point on the surface (a vertex), in the shape's frame.
     pub witness: Point3<Real>,
-    /// Whether `shape.contains_point` means "inside the solid": true for boxes
-    /// and for meshes with consistent outward orientation.
+    /// Whether `shape.contains_point` means "inside the solid": true for
+    /// boxes and for the meshes [`solidity::classify`] calls solid.
     pub closed: bool,
     pub is_box: bool,
+    /// What the solidity test decided (a box is [`Solidity::Solid`]).
+    pub solidity: Solidity,
     /// The shape's distinct vertices in its frame (a box's eight corners, a
     /// mesh's vertices with repeats merged): where a part touches a plane.
     pub vertices: Vec<Point3<Real>>,
@@ -41,66 +59,55 @@ fn corners(h: &Vector3<Real>) -> Vec<Point3<Real>> {
         .collect()
 }
 
-/// `points` without exact repeats (an STL lists each corner once per
-/// triangle that meets there).
-fn distinct(points: &[Point3<Real>]) -> Vec<Point3<Real>> {
-    let mut v = points.to_vec();
-    v.sort_by(|a, b| {
-        a.coords
-            .as_slice()
-            .partial_cmp(b.coords.as_slice())
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    v.dedup();
-    v
-}
-
 impl Solid {
     pub fn cuboid(size: [Real; 3]) -> Solid {
         let h = Vector3::new(size[0], size[1], size[2]) / 2.0;
+        let m = Mesh::cuboid(size);
         Solid {
             shape: SharedShape::new(Cuboid::new(h)),
+            triangles: Arc::new(
+                TriMesh::new(m.vertices, m.triangles).expect("a box has twelve triangles"),
+            ),
             witness: Point3::from(h),
             closed: true,
             is_box: true,
+            solidity: Solidity::Solid,
             vertices: corners(&h),
         }
     }
 
-    /// A mesh solid. Meshes whose orientation parry3d can use get
-    /// containment tests; open or inconsistent ones are surface-only.
-    pub fn mesh(mesh: &Mesh) -> Solid {
-        let oriented = TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES;
+    /// A mesh solid or surface: `mesh` is classified (an inward-wound closed
+    /// mesh is turned outwards in place, see [`solidity`]), and solids get
+    /// containment tests.
+    pub fn mesh(mesh: &mut Mesh) -> Solid {
+        mesh.weld();
+        let mut solidity = solidity::classify(mesh);
         let build =
             |flags| TriMesh::with_flags(mesh.vertices.clone(), mesh.triangles.clone(), flags);
-        let (trimesh, closed) = match build(oriented) {
-            Ok(t) if t.pseudo_normals().is_some() && is_closed(mesh) => (t, true),
-            _ => (
-                build(TriMeshFlags::empty()).expect("a validated mesh has triangles"),
-                false,
-            ),
-        };
+        let oriented = solidity
+            .is_solid()
+            .then(|| build(TriMeshFlags::ORIENTED).ok())
+            .flatten()
+            .filter(|t| t.pseudo_normals().is_some());
+        let closed = oriented.is_some();
+        if solidity.is_solid() && !closed {
+            // parry3d could not orient it after all: surface only.
+            solidity = Solidity::Inconsistent { bad_edges: 0 };
+        }
+        let trimesh = Arc::new(match oriented {
+            Some(t) => t,
+            None => build(TriMeshFlags::empty()).expect("a validated mesh has triangles"),
+        });
         Solid {
-            shape: SharedShape::new(trimesh),
+            shape: SharedShape(trimesh.clone()),
+            triangles: trimesh,
             witness: mesh.vertices[mesh.triangles[0][0] as usize],
             closed,
             is_box: false,
-            vertices: distinct(&mesh.vertices),
+            solidity,
+            vertices: mesh.vertices.clone(),
         }
     }
-}
-
-/// A closed mesh has a positive signed volume (outward-facing triangles).
-fn is_closed(mesh: &Mesh) -> bool {
-    let v: Real = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| mesh.vertices[i as usize].coords);
-            a.dot(&b.cross(&c))
-        })
-        .sum();
-    v > 0.0
 }
 
 /// A static obstacle, placed in the scene frame.
@@ -109,7 +116,33 @@ pub struct Obstacle {
     pub name: String,
     pub solid: Solid,
     pub pose: Isometry3<Real>,
+    /// The obstacle stands for every point within this distance of its
+    /// solid (metres; 0 for the solid itself).
+    pub margin: Real,
+    /// The world box of the solid grown by `margin`.
     pub aabb: Aabb,
+}
+
+impl Obstacle {
+    /// `solid` at `pose`, without margin.
+    pub fn new(name: impl Into<String>, solid: Solid, pose: Isometry3<Real>) -> Obstacle {
+        let aabb = solid.shape.compute_aabb(&pose);
+        Obstacle {
+            name: name.into(),
+            solid,
+            pose,
+            margin: 0.0,
+            aabb,
+        }
+    }
+
+    fn with_margin(&self, margin: Real) -> Obstacle {
+        Obstacle {
+            margin,
+            aabb: self.solid.shape.compute_aabb(&self.pose).loosened(margin),
+            ..self.clone()
+        }
+    }
 }
 
 /// What a contact query reports for one obstacle near the part.
@@ -121,11 +154,24 @@ pub struct SceneContact {
     /// Closest (or deepest) point on the obstacle, scene frame.
     pub point_on_obstacle: Point3<Real>,
     /// Unit normal of the obstacle's surface, pointing out of the obstacle
-    /// (towards the part).
+    /// (towards the part): the normal of the touched face, or where the
+    /// closest point is on an edge or a corner farther than
+    /// [`FEATURE_GAP`], the direction to the part.
     pub normal: Unit<Vector3<Real>>,
-    /// Separation distance; negative when penetrating.
+    /// Separation distance; negative when penetrating a box, 0 when the
+    /// part's surface crosses a mesh's.
     pub distance: Real,
 }
+
+/// Below this gap (metres) the direction between two closest points is
+/// rounding noise, and a contact on an edge or a corner takes the normal of
+/// the face that faces the part instead.
+pub const FEATURE_GAP: Real = 1.0e-4;
+
+/// Closest pairs within this much (metres) of the smallest distance are
+/// ties, decided for the face that faces the part best (a part lying on a
+/// face next to its edge is as close to the side face's edge).
+const TIE: f64 = 1.0e-6;
 
 /// The part and the obstacles, with the broad phase built once.
 #[derive(Clone)]
@@ -146,22 +192,23 @@ impl CollisionWorld {
         }
     }
 
-    /// The same world with every box obstacle grown by `margin` on each side
-    /// (a larger box, corners included).
+    /// The same world with every obstacle grown by `margin`: a box into a
+    /// larger box (corners included), a mesh into the points within
+    /// `margin` of it.
     ///
-    /// Edge validation checks against boxes grown by δ/2: between two checks
-    /// no point of the part moves more than δ, so no point that is outside
-    /// the grown box at both checks can have entered the true box in between.
-    /// Mesh obstacles are not grown (their bound is the δ-tunnelling one).
+    /// Edge validation checks against obstacles grown by δ/2: between two
+    /// checks no point of the part moves more than δ, so a point that is
+    /// farther than δ/2 from an obstacle at both checks cannot have entered
+    /// it in between (see `validation`).
     pub fn inflated(&self, margin: Real) -> CollisionWorld {
         self.grown(margin, false)
     }
 
-    /// The same world with every box obstacle replaced by the set of points
-    /// within `margin` of it (a box with rounded edges and corners), so that
-    /// intersecting it means being exactly at most `margin` from the box.
-    /// Slower to test than [`Self::inflated`]; used for proximity, not for
-    /// edge validation.
+    /// The same world with every obstacle replaced by the set of points
+    /// within `margin` of it (a box with rounded edges and corners), so
+    /// that intersecting it means being at most `margin` from the obstacle,
+    /// exactly. Slower to test than [`Self::inflated`]; used for proximity,
+    /// not for edge validation.
     pub fn within(&self, margin: Real) -> CollisionWorld {
         self.grown(margin, true)
     }
@@ -171,29 +218,16 @@ impl CollisionWorld {
             .obstacles
             .iter()
             .map(|o| match o.solid.shape.as_cuboid() {
-                Some(c) if margin > 0.0 => {
-                    let h = c.half_extents;
-                    let solid = if rounded {
-                        Solid {
-                            shape: SharedShape::round_cuboid(h.x, h.y, h.z, margin),
-                            witness: Point3::from(h),
-                            closed: true,
-                            is_box: true,
-                            vertices: corners(&h),
-                        }
-                    } else {
-                        let g = h.add_scalar(margin);
-                        Solid::cuboid([2.0 * g.x, 2.0 * g.y, 2.0 * g.z])
-                    };
-                    let aabb = solid.shape.compute_aabb(&o.pose);
-                    Obstacle {
-                        name: o.name.clone(),
-                        solid,
-                        pose: o.pose,
-                        aabb,
-                    }
+                _ if margin <= 0.0 => o.clone(),
+                Some(c) if !rounded => {
+                    let g = c.half_extents.add_scalar(margin);
+                    Obstacle::new(
+                        o.name.clone(),
+                        Solid::cuboid([2.0 * g.x, 2.0 * g.y, 2.0 * g.z]),
+                        o.pose,
+                    )
                 }
-                _ => o.clone(),
+                _ => o.with_margin(margin),
             })
             .collect();
         CollisionWorld::new(self.part.clone(), obstacles)
@@ -219,23 +253,38 @@ impl CollisionWorld {
         self.first_collision(q).is_none()
     }
 
+    /// Whether the part at `q` intersects obstacle `index`.
+    pub fn collides_with(&self, q: &Config, index: usize) -> bool {
+        let aabb = self.part.shape.compute_aabb(q);
+        let o = &self.obstacles[index];
+        o.aabb.intersects(&aabb) && self.intersects(q, &aabb, o)
+    }
+
     fn intersects(&self, q: &Config, part_aabb: &Aabb, o: &Obstacle) -> bool {
-        let surfaces = query::intersection_test(q, &*self.part.shape, &o.pose, &*o.solid.shape)
-            // An unsupported pair is treated as a collision: never a false "free".
-            .unwrap_or(true);
+        let part = &self.part;
+        let surfaces = if o.margin <= 0.0 && (part.is_box || o.solid.is_box) {
+            query::intersection_test(q, &*part.shape, &o.pose, &*o.solid.shape)
+                // An unsupported pair is treated as a collision: never a false "free".
+                .unwrap_or(true)
+        } else {
+            // parry3d 0.25's cuboid–cuboid `distance` is wrong (0.160 m for
+            // two boxes 1 mm apart), so boxes go through their triangles too.
+            let relative = o.pose.inv_mul(q);
+            mesh_pair::within(&part.triangles, &relative, &o.solid.triangles, o.margin)
+        };
         if surfaces {
             return true;
         }
         // A box is solid for parry3d already; meshes are hollow surfaces.
         if o.solid.closed && !o.solid.is_box && o.aabb.contains(part_aabb) {
-            let p = q * self.part.witness;
+            let p = q * part.witness;
             if o.solid.shape.contains_point(&o.pose, &p) {
                 return true;
             }
         }
-        if self.part.closed && part_aabb.contains(&o.aabb) {
+        if part.closed && part_aabb.contains(&o.aabb) {
             let p = o.pose * o.solid.witness;
-            if self.part.shape.contains_point(q, &p) {
+            if part.shape.contains_point(q, &p) {
                 return true;
             }
         }
@@ -243,25 +292,79 @@ impl CollisionWorld {
     }
 
     /// Contacts between the part at `q` and every obstacle closer than
-    /// `prediction` (metres), penetrating ones included. This is parry3d's
-    /// exact query: accurate, but far too slow for the 1 kHz device path.
+    /// `prediction` (metres), penetrating ones included. Exact, and far too
+    /// slow for the 1 kHz device path.
     pub fn contacts(&self, q: &Config, prediction: Real) -> Vec<SceneContact> {
         let aabb = self.part.shape.compute_aabb(q).loosened(prediction);
         self.obstacles_near(&aabb)
-            .filter_map(|i| {
-                let o = &self.obstacles[i];
-                let c = query::contact(&o.pose, &*o.solid.shape, q, &*self.part.shape, prediction)
-                    .ok()
-                    .flatten()?;
-                Some(SceneContact {
-                    obstacle: i,
-                    point_on_part: c.point2,
-                    point_on_obstacle: c.point1,
-                    normal: c.normal1,
-                    distance: c.dist,
-                })
-            })
+            .filter_map(|i| self.contact(q, i, prediction))
             .collect()
+    }
+
+    fn contact(&self, q: &Config, i: usize, prediction: Real) -> Option<SceneContact> {
+        let o = &self.obstacles[i];
+        let parry_contact = || {
+            let c = query::contact(&o.pose, &*o.solid.shape, q, &*self.part.shape, prediction)
+                .ok()
+                .flatten()?;
+            Some(SceneContact {
+                obstacle: i,
+                point_on_part: c.point2,
+                point_on_obstacle: c.point1,
+                normal: c.normal1,
+                distance: c.dist,
+            })
+        };
+        let relative = o.pose.inv_mul(q);
+        let centre = to_v(&(relative * self.part.shape.compute_local_aabb().center()));
+        let pair = self.closest_pair(&relative, o, prediction, &centre)?;
+        if pair.distance == 0.0 && o.solid.is_box {
+            // Penetrating a convex box: parry3d gives the depth and normal.
+            return parry_contact();
+        }
+        let normal = feature_normal(o, &pair, &centre);
+        Some(SceneContact {
+            obstacle: i,
+            point_on_part: o.pose * to_point(&pair.on_a),
+            point_on_obstacle: o.pose * to_point(&pair.on_b),
+            normal: Unit::new_normalize(o.pose.rotation * normal),
+            distance: pair.distance as Real,
+        })
+    }
+
+    /// The closest pair of the part's and `o`'s triangles, ties decided for
+    /// the obstacle face that faces `centre` (the part's middle, in `o`'s
+    /// frame) best.
+    fn closest_pair(
+        &self,
+        relative: &Isometry3<Real>,
+        o: &Obstacle,
+        max_distance: Real,
+        centre: &td::V,
+    ) -> Option<mesh_pair::ClosestPair> {
+        let best = mesh_pair::closest(
+            &self.part.triangles,
+            relative,
+            &o.solid.triangles,
+            max_distance,
+        )?;
+        let facing = |p: &mesh_pair::ClosestPair| {
+            let t = triangle(&o.solid.triangles, p.triangles.1);
+            let to_part = centre - p.on_b;
+            td::normal(&t).map_or(0.0, |n| n.dot(&to_part).abs() / to_part.norm().max(1e-12))
+        };
+        let ties = mesh_pair::within_pairs(
+            &self.part.triangles,
+            relative,
+            &o.solid.triangles,
+            (best.distance + TIE) as Real,
+        );
+        Some(
+            ties.into_iter()
+                .filter(|p| p.distance <= best.distance + TIE)
+                .max_by(|a, b| facing(a).total_cmp(&facing(b)))
+                .unwrap_or(best),
+        )
     }
 
     /// The smallest distance from the part at `q` to an obstacle, searching
@@ -270,12 +373,79 @@ impl CollisionWorld {
         let aabb = self.part.shape.compute_aabb(q).loosened(max_distance);
         self.obstacles_near(&aabb)
             .filter_map(|i| {
-                let o = &self.obstacles[i];
-                let d = query::distance(q, &*self.part.shape, &o.pose, &*o.solid.shape).ok()?;
+                let d = self.distance_to(q, i, max_distance)?;
                 (d <= max_distance).then_some((i, d))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
+
+    /// The distance from the part at `q` to obstacle `i`'s surface (0 when
+    /// they intersect), if it is at most `max_distance`.
+    pub fn distance_to(&self, q: &Config, i: usize, max_distance: Real) -> Option<Real> {
+        let o = &self.obstacles[i];
+        let relative = o.pose.inv_mul(q);
+        mesh_pair::closest(
+            &self.part.triangles,
+            &relative,
+            &o.solid.triangles,
+            max_distance,
+        )
+        .map(|p| p.distance as Real)
+    }
+}
+
+fn to_v(p: &Point3<Real>) -> td::V {
+    td::V::new(p.x as f64, p.y as f64, p.z as f64)
+}
+
+fn to_point(v: &td::V) -> Point3<Real> {
+    Point3::new(v.x as Real, v.y as Real, v.z as Real)
+}
+
+fn triangle(m: &TriMesh, i: u32) -> td::Tri {
+    let t = m.triangle(i);
+    [to_v(&t.a), to_v(&t.b), to_v(&t.c)]
+}
+
+/// The outward normal of the feature of `o` closest to the part (in `o`'s
+/// frame): the touched face's normal, or on an edge or a corner farther than
+/// [`FEATURE_GAP`] the direction to the part. Faces of surfaces (which have
+/// no outside) are turned towards the part.
+fn feature_normal(o: &Obstacle, pair: &mesh_pair::ClosestPair, centre: &td::V) -> Vector3<Real> {
+    let t = triangle(&o.solid.triangles, pair.triangles.1);
+    let to_part = pair.on_a - pair.on_b;
+    let on_face = barycentric(&t, &pair.on_b).iter().all(|&w| w > 1.0e-6);
+    let n = match td::normal(&t) {
+        Some(n) if on_face || pair.distance <= FEATURE_GAP as f64 => {
+            let side = if pair.distance > TIE {
+                n.dot(&to_part)
+            } else {
+                n.dot(&(centre - pair.on_b))
+            };
+            if o.solid.closed || side >= 0.0 {
+                n
+            } else {
+                -n
+            }
+        }
+        _ if pair.distance > 0.0 => to_part / pair.distance,
+        _ => td::V::z(),
+    };
+    Vector3::new(n.x as Real, n.y as Real, n.z as Real)
+}
+
+/// The barycentric weights of `p` (on the plane of `t`) in `t`.
+fn barycentric(t: &td::Tri, p: &td::V) -> [f64; 3] {
+    let (v0, v1, v2) = (t[1] - t[0], t[2] - t[0], p - t[0]);
+    let (d00, d01, d11) = (v0.dot(&v0), v0.dot(&v1), v1.dot(&v1));
+    let (d20, d21) = (v2.dot(&v0), v2.dot(&v1));
+    let denom = d00 * d11 - d01 * d01;
+    if denom.abs() < 1e-30 {
+        return [0.0; 3];
+    }
+    let v = (d11 * d20 - d01 * d21) / denom;
+    let w = (d00 * d21 - d01 * d20) / denom;
+    [1.0 - v - w, v, w]
 }
 
 /// A world of axis-aligned boxes (full sizes, centres) around a 0.1 m cube,
@@ -286,15 +456,11 @@ pub(crate) fn boxes(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {
         .iter()
         .enumerate()
         .map(|(i, (size, at))| {
-            let solid = Solid::cuboid(*size);
-            let pose = Isometry3::translation(at[0], at[1], at[2]);
-            let aabb = solid.shape.compute_aabb(&pose);
-            Obstacle {
-                name: format!("box {i}"),
-                solid,
-                pose,
-                aabb,
-            }
+            Obstacle::new(
+                format!("box {i}"),
+                Solid::cuboid(*size),
+                Isometry3::translation(at[0], at[1], at[2]),
+            )
         })
         .collect();
     CollisionWorld::new(Solid::cuboid([0.1, 0.1, 0.1]), obstacles)

@@ -32,6 +32,7 @@ pub mod contact_shooter;
 pub mod distance_field;
 pub mod haptic_sampling;
 pub mod mesh;
+pub mod mesh_pair;
 pub mod nn;
 pub mod operator;
 pub mod path;
@@ -40,8 +41,10 @@ pub mod point_shell;
 pub mod rng;
 pub mod roadmap;
 pub mod scene;
+pub mod solidity;
 pub mod space;
 pub mod stats;
+pub mod triangle_distance;
 pub mod union_boundary;
 pub mod validation;
 

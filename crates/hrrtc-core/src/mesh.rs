@@ -5,10 +5,16 @@
 //! STL. Everything else in the files is ignored. A mesh that would make the
 //! collision checker misbehave is refused here with a clear error.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use crate::na::Point3;
 use crate::Real;
+
+/// Vertices closer than this fraction of a mesh's size are one vertex
+/// (10⁻⁶ of a 0.2 m part is 0.2 µm: above the rounding of six-digit text
+/// exports, far below any feature a part is made with).
+pub const WELD_TOLERANCE: Real = 1.0e-6;
 
 /// Vertices and triangles, indices into `vertices`.
 #[derive(Clone, Debug, PartialEq)]
@@ -61,6 +67,13 @@ impl Mesh {
             *v *= scale;
         }
         mesh.validate(path)?;
+        mesh.weld();
+        if mesh.triangles.is_empty() {
+            return Err(MeshError::Invalid {
+                path: path.to_owned(),
+                message: "every triangle has two corners at the same point".into(),
+            });
+        }
         Ok(mesh)
     }
 
@@ -132,6 +145,67 @@ impl Mesh {
             return Err(invalid("all vertices are at the origin".into()));
         }
         Ok(())
+    }
+
+    /// Merges vertices closer than [`WELD_TOLERANCE`] times the mesh's size
+    /// into one and drops the triangles that then repeat a vertex.
+    ///
+    /// STL lists every corner once per triangle that meets there, and many
+    /// exporters write the same corner with a last digit of difference; the
+    /// solidity test ([`crate::solidity`]) needs triangles that share an
+    /// edge to share its vertex indices, and the contact point needs each
+    /// corner once.
+    pub fn weld(&mut self) {
+        let size = self.extent();
+        if size == 0.0 {
+            return;
+        }
+        let tol = WELD_TOLERANCE * size;
+        let cell = |p: &Point3<Real>| p.coords.map(|c| (c / tol).floor() as i64);
+        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        let mut kept: Vec<Point3<Real>> = Vec::with_capacity(self.vertices.len());
+        let mut remap = Vec::with_capacity(self.vertices.len());
+        for p in &self.vertices {
+            let c = cell(p);
+            let mut found = None;
+            'search: for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let key = [c.x + dx, c.y + dy, c.z + dz];
+                        for &k in grid.get(&key).into_iter().flatten() {
+                            if (kept[k as usize] - p).norm() <= tol {
+                                found = Some(k);
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+            let index = found.unwrap_or_else(|| {
+                kept.push(*p);
+                let k = kept.len() as u32 - 1;
+                grid.entry([c.x, c.y, c.z]).or_default().push(k);
+                k
+            });
+            remap.push(index);
+        }
+        self.vertices = kept;
+        self.triangles = self
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize]))
+            .filter(|[a, b, c]| a != b && b != c && a != c)
+            .collect();
+    }
+
+    /// The longest edge of the mesh's bounding box (metres).
+    pub fn extent(&self) -> Real {
+        let (mut lo, mut hi) = (self.vertices[0].coords, self.vertices[0].coords);
+        for v in &self.vertices {
+            lo = lo.inf(&v.coords);
+            hi = hi.sup(&v.coords);
+        }
+        (hi - lo).max()
     }
 
     /// The largest distance from the origin of the mesh frame to a vertex.

@@ -475,12 +475,8 @@ mod tests {
         // for a 20° wedge from the origin between 12.5° and 32.5°, which no
         // one of eight directions 45° apart looks into.
         let deg = |d: Real| d.to_radians();
-        let placed = |solid: Solid, pose: Isometry3<Real>, name: &str| Obstacle {
-            name: name.into(),
-            aabb: solid.shape.compute_aabb(&pose),
-            solid,
-            pose,
-        };
+        let placed =
+            |solid: Solid, pose: Isometry3<Real>, name: &str| Obstacle::new(name, solid, pose);
         let turned = |angle: Real, side: Real| {
             let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg(angle));
             Isometry3::from_parts((r * Vector3::new(0.0, 0.5 * side, 0.05)).into(), r)

@@ -278,6 +278,13 @@ fn an_stl_part_touches_with_its_distinct_corners() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/crossing_planes.toml"),
     )
     .unwrap();
-    assert!(scene.part_mesh.vertices.len() > 8);
+    let file = std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/parts/plate.stl"),
+    )
+    .unwrap();
+    // 12 triangles, 36 corner records, welded into 8 vertices at load.
+    assert_eq!(file.len(), 84 + 12 * 50);
+    assert_eq!(scene.part_mesh.vertices.len(), 8);
     assert_eq!(scene.world.part.vertices.len(), 8);
+    assert!(scene.world.part.solidity.is_solid());
 }

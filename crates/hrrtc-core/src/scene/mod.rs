@@ -107,13 +107,7 @@ impl Loader<'_> {
                     orientation: o.orientation,
                 },
             )?;
-            let aabb = solid.shape.compute_aabb(&pose);
-            obstacles.push(Obstacle {
-                name,
-                solid,
-                pose,
-                aabb,
-            });
+            obstacles.push(Obstacle::new(name, solid, pose));
         }
 
         let (min, max) = (f.bounds.min, f.bounds.max);
@@ -184,12 +178,19 @@ impl Loader<'_> {
                 if !(scale.is_finite() && scale > 0.0) {
                     return Err(self.invalid(what, format!("scale must be positive, got {scale}")));
                 }
-                let mesh =
+                let mut mesh =
                     Mesh::load(&self.base.join(file), scale).map_err(|cause| SceneError::Mesh {
                         path: self.label.to_owned(),
                         cause,
                     })?;
-                Ok((Solid::mesh(&mesh), mesh))
+                let solid = Solid::mesh(&mut mesh);
+                let (scene, triangles) = (self.label.display(), mesh.triangles.len());
+                if solid.solidity.is_solid() {
+                    tracing::info!(%scene, shape = what, mesh = file, triangles, "{}", solid.solidity);
+                } else {
+                    tracing::warn!(%scene, shape = what, mesh = file, triangles, "{}", solid.solidity);
+                }
+                Ok((solid, mesh))
             }
             (None, Some(size)) => {
                 if !size.iter().all(|s| s.is_finite() && *s > 0.0) {

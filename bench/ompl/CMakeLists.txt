@@ -13,3 +13,6 @@ target_include_directories(wall_hole_rrtconnect PRIVATE ${OMPL_INCLUDE_DIRS})
 # Debian ships only in the -dev packages, which libompl-dev does not pull in.
 find_library(OMPL_LIB ompl REQUIRED)
 target_link_libraries(wall_hole_rrtconnect ${OMPL_LIB} fcl Eigen3::Eigen)
+add_executable(mesh_rrtconnect mesh_rrtconnect.cpp)
+target_include_directories(mesh_rrtconnect PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(mesh_rrtconnect ${OMPL_LIB} fcl Eigen3::Eigen)

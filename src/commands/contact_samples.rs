@@ -10,7 +10,9 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
-use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
+use hrrtc_core::contact_shooter::{
+    face_distance, ContactShooter, Rejection, ShooterKind, ShooterParams,
+};
 use hrrtc_core::haptic_sampling::{haptic_ellipse, EllipseParams};
 use hrrtc_core::na::{Translation3, Vector3};
 use hrrtc_core::operator::{
@@ -76,7 +78,19 @@ fn numbers<const N: usize>(what: &str, text: &str) -> anyhow::Result<[Real; N]> 
 struct Accepted {
     pose: Pose,
     point: [Real; 3],
+    /// To the contact face: the nearest obstacle whose point nearest to the
+    /// part lies on the contact plane.
     distance_to_surface: Real,
+    /// To the nearest obstacle, whichever it is.
+    distance_to_nearest: Real,
+}
+
+#[derive(Serialize, Default)]
+struct Rejections {
+    out_of_bounds: usize,
+    penetrating: usize,
+    floating: usize,
+    no_point: usize,
 }
 
 #[derive(Serialize)]
@@ -87,6 +101,7 @@ struct Report {
     ellipse: Option<EllipseJson>,
     accepted: Vec<Accepted>,
     rejected: usize,
+    rejections: Rejections,
     contact_band: [Real; 2],
 }
 
@@ -126,8 +141,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("--pose: {e}"))?;
     let Some(mut contact) = state.contact else {
         bail!(
-            "the part at this pose touches nothing (contact starts within {DEFAULT_CONTACT_THRESHOLD} m of a \
-             box obstacle, or in collision): move it onto a surface"
+            "the part at this pose touches nothing (contact starts within {DEFAULT_CONTACT_THRESHOLD} m of an \
+             obstacle, or in collision): move it onto a surface"
         );
     };
     contact.delta_p = motion;
@@ -145,21 +160,49 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let ellipse = (kind == ShooterKind::Hrrtc).then_some(drawn_in);
     let mut rng = Rng::new(args.seed);
     let (mut accepted, mut rejected) = (Vec::new(), 0);
+    let mut rejections = Rejections::default();
+    let margin = resolution / 2.0;
+    let far = 10.0 * (margin + params.tolerance);
     for _ in 0..args.n {
         let shot = shooter.shoot(&contact, Some(&drawn_in), &pose, &validator, &mut rng);
         match shot.outcome {
             Ok(q) => accepted.push(Accepted {
                 pose: pose_from_config(&q),
                 point: arr(&shot.point.coords),
-                distance_to_surface: scene
+                distance_to_surface: face_distance(
+                    &scene.world,
+                    &q,
+                    &contact,
+                    far,
+                    params.tolerance,
+                )
+                .unwrap_or(Real::INFINITY),
+                distance_to_nearest: scene
                     .world
-                    .distance(&q, 1.0)
+                    .distance(&q, far)
                     .map_or(Real::INFINITY, |d| d.1),
             }),
-            Err(_) => rejected += 1,
+            Err(why) => {
+                rejected += 1;
+                *match why {
+                    Rejection::OutOfBounds => &mut rejections.out_of_bounds,
+                    Rejection::Penetrating => &mut rejections.penetrating,
+                    Rejection::Floating => &mut rejections.floating,
+                    Rejection::NoPoint => &mut rejections.no_point,
+                } += 1;
+            }
         }
     }
-    let margin = resolution / 2.0;
+    if accepted.is_empty() && args.n > 0 {
+        tracing::warn!(
+            draws = args.n,
+            out_of_bounds = rejections.out_of_bounds,
+            penetrating = rejections.penetrating,
+            floating = rejections.floating,
+            no_point = rejections.no_point,
+            "no contact configuration was accepted"
+        );
+    }
     let report = Report {
         contact_point: arr(&contact.point.coords),
         normal: arr(&contact.normal),
@@ -175,6 +218,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }),
         accepted,
         rejected,
+        rejections,
         contact_band: [margin, margin + params.tolerance],
     };
     if args.json {
@@ -198,18 +242,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             "I-RRT-C: points over the whole contact plane within the bounds, orientation fixed"
         );
     }
+    let r = &report.rejections;
     println!(
-        "{} accepted, {} rejected (contact band: {:.4} to {:.4} m from the surface)",
+        "{} accepted, {} rejected ({} out of bounds, {} penetrating, {} floating, {} no point; \
+         contact band: {:.4} to {:.4} m from the contact face)",
         report.accepted.len(),
         report.rejected,
+        r.out_of_bounds,
+        r.penetrating,
+        r.floating,
+        r.no_point,
         report.contact_band[0],
         report.contact_band[1]
     );
     for a in &report.accepted {
         let (p, q) = (a.pose.position, a.pose.orientation);
         println!(
-            "  position [{:.4}, {:.4}, {:.4}]  orientation [{:.4}, {:.4}, {:.4}, {:.4}]  distance {:.4} m",
-            p[0], p[1], p[2], q[0], q[1], q[2], q[3], a.distance_to_surface
+            "  position [{:.4}, {:.4}, {:.4}]  orientation [{:.4}, {:.4}, {:.4}, {:.4}]  distance {:.4} m \
+             (nearest obstacle {:.4} m)",
+            p[0], p[1], p[2], q[0], q[1], q[2], q[3], a.distance_to_surface, a.distance_to_nearest
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -49,6 +49,9 @@ pub struct Args {
     /// Write the path as JSON: a list of {position, orientation}.
     #[arg(long)]
     output: Option<PathBuf>,
+    /// Also write the raw path (before shortcuts), in the same format.
+    #[arg(long)]
+    raw_output: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -131,15 +134,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
 
     let base = planner.base_mut();
+    if let (Some(out), Some(raw)) = (&args.raw_output, base.path()) {
+        let poses: Vec<Pose> = raw.waypoints.iter().map(pose_from_config).collect();
+        write_poses(out, &poses)?;
+    }
     let path = if solved { base.optimized_path() } else { None };
     let stats = base.stats();
     let poses: Option<Vec<Pose>> = path
         .as_ref()
         .map(|p| p.waypoints.iter().map(pose_from_config).collect());
     if let (Some(out), Some(poses)) = (&args.output, &poses) {
-        let text = serde_json::to_string_pretty(poses)?;
-        std::fs::write(out, text + "\n")
-            .with_context(|| format!("cannot write {}", out.display()))?;
+        write_poses(out, poses)?;
     }
     let report = Report {
         scene: scene.name.clone(),
@@ -179,4 +184,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(2)
     })
+}
+
+fn write_poses(out: &std::path::Path, poses: &[Pose]) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(poses)?;
+    std::fs::write(out, text + "\n").with_context(|| format!("cannot write {}", out.display()))
 }

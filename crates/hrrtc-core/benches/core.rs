@@ -1,7 +1,7 @@
 //! The core's speed: collision checks, nearest-neighbour scaling, planner
 //! iterations and BiRRT solve times. `cargo bench -p hrrtc-core --bench core`
 //! prints the tables recorded in docs/BENCHMARKS.md; pass scene names (or
-//! `nn`, `collision`, `iterations`, `contact`, `solve`) to run a part.
+//! `nn`, `collision`, `iterations`, `contact`, `meshes`, `solve`) to run a part.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -279,6 +279,100 @@ fn contact() {
     }
 }
 
+/// Configurations of a mesh scene: uniform in the bounds, or along its route
+/// with noise (σ 5 mm, 3° per axis): the part in the passage, the meshes
+/// interlocked.
+fn mesh_configs(scene: &Scene, near_route: bool, n: usize, seed: u64) -> Vec<hrrtc_core::Config> {
+    use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
+    let mut rng = Rng::new(seed);
+    (0..n)
+        .map(|_| {
+            if !near_route {
+                return scene.space.sample_uniform(&mut rng);
+            }
+            let k = (rng.uniform() * (scene.route.len() - 1) as f64) as usize;
+            let t = rng.uniform() as f32;
+            let q = scene
+                .space
+                .interpolate(&scene.route[k], &scene.route[k + 1], t);
+            let mut g = || rng.normal() as f32;
+            let dp = Vector3::new(g(), g(), g()) * 0.005;
+            let dr = Vector3::new(g(), g(), g()) * 3f32.to_radians();
+            hrrtc_core::Config::from_parts(
+                Translation3::from(q.translation.vector + dp),
+                UnitQuaternion::from_scaled_axis(dr) * q.rotation,
+            )
+        })
+        .collect()
+}
+
+/// Mesh–mesh checks per second on the mesh scenes: the obstacles as they
+/// are (what FCL checks), grown by δ/2 (what edge validation checks), and
+/// parry3d's own composite–composite test. The configurations are written
+/// to target/mesh-configs/ so that `bench/ompl/mesh_checks` times FCL on the
+/// very same ones.
+fn meshes() {
+    println!(
+        "## Mesh–mesh checks (checks/s; configurations uniform in the bounds, or near the route)"
+    );
+    println!("| scene | triangles (part + obstacles) | configurations | free | hrrtc | hrrtc, grown by δ/2 | parry3d composite test |");
+    println!("|---|---|---|---|---|---|---|");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/mesh-configs");
+    std::fs::create_dir_all(&dir).expect("target/ is writable");
+    for name in ["peg_in_hole", "ring_puzzle"] {
+        let scene =
+            Scene::load(scenes_dir().join(format!("{name}.toml"))).expect("mesh scene loads");
+        let validator = hrrtc_core::validation::Validator::for_scene(
+            &scene,
+            PlannerSettings::for_scene(&scene).resolution,
+        );
+        let triangles = scene.part_mesh.triangles.len()
+            + scene
+                .world
+                .obstacles
+                .iter()
+                .map(|o| o.solid.tree.len())
+                .sum::<usize>();
+        for (kind, near) in [("uniform", false), ("near route", true)] {
+            let qs = mesh_configs(&scene, near, 20_000, 1);
+            let file = dir.join(format!(
+                "{name}-{}.txt",
+                if near { "route" } else { "uniform" }
+            ));
+            let text: String = qs
+                .iter()
+                .map(|q| {
+                    let (p, r) = (q.translation.vector, q.rotation.coords);
+                    format!("{} {} {} {} {} {} {}\n", p.x, p.y, p.z, r.x, r.y, r.z, r.w)
+                })
+                .collect();
+            std::fs::write(&file, text).expect("configurations written");
+            let rate = |f: &dyn Fn(&hrrtc_core::Config) -> bool| {
+                let t = Instant::now();
+                let free = qs.iter().filter(|q| f(q)).count();
+                (qs.len() as f64 / t.elapsed().as_secs_f64(), free)
+            };
+            let (plain, free) = rate(&|q| scene.world.is_free(q));
+            let (grown, _) = rate(&|q| validator.world.is_free(q));
+            let (parry, _) = rate(&|q| {
+                scene.world.obstacles.iter().all(|o| {
+                    !parry3d::query::intersection_test(
+                        q,
+                        &*scene.world.part.shape,
+                        &o.pose,
+                        &*o.solid.shape,
+                    )
+                    .unwrap_or(true)
+                })
+            });
+            println!(
+                "| {name} | {triangles} | {kind} | {:.3} | {plain:.3e} | {grown:.3e} | {parry:.3e} |",
+                free as f64 / qs.len() as f64
+            );
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -297,9 +391,22 @@ fn main() {
     if want("contact") {
         contact();
     }
+    if want("meshes") {
+        meshes();
+    }
     let scenes: Vec<String> = args
         .iter()
-        .filter(|a| !["collision", "nn", "iterations", "contact", "solve"].contains(&a.as_str()))
+        .filter(|a| {
+            ![
+                "collision",
+                "nn",
+                "iterations",
+                "contact",
+                "meshes",
+                "solve",
+            ]
+            .contains(&a.as_str())
+        })
         .cloned()
         .collect();
     if want("solve") || !scenes.is_empty() {

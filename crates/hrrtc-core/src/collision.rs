@@ -25,6 +25,7 @@ use parry3d::shape::{Cuboid, SharedShape, TriMesh, TriMeshFlags};
 use crate::mesh::Mesh;
 use crate::mesh_pair;
 use crate::na::{Isometry3, Point3, Unit, Vector3};
+use crate::obb_tree::ObbTree;
 use crate::solidity::{self, Solidity};
 use crate::triangle_distance as td;
 use crate::{Config, Real};
@@ -34,8 +35,9 @@ use crate::{Config, Real};
 pub struct Solid {
     /// parry3d's shape: a cuboid for boxes, the triangle mesh for meshes.
     pub shape: SharedShape,
-    /// The shape as triangles (a box's twelve), for the mesh–mesh queries.
-    pub triangles: Arc<TriMesh>,
+    /// The shape's triangles (a box's twelve) in a tree, for the mesh–mesh
+    /// queries.
+    pub tree: Arc<ObbTree>,
     /// A point on the surface (a vertex), in the shape's frame.
     pub witness: Point3<Real>,
     /// Whether `shape.contains_point` means "inside the solid": true for
@@ -65,9 +67,7 @@ impl Solid {
         let m = Mesh::cuboid(size);
         Solid {
             shape: SharedShape::new(Cuboid::new(h)),
-            triangles: Arc::new(
-                TriMesh::new(m.vertices, m.triangles).expect("a box has twelve triangles"),
-            ),
+            tree: Arc::new(ObbTree::new(&m.vertices, &m.triangles)),
             witness: Point3::from(h),
             closed: true,
             is_box: true,
@@ -94,13 +94,13 @@ impl Solid {
             // parry3d could not orient it after all: surface only.
             solidity = Solidity::Inconsistent { bad_edges: 0 };
         }
-        let trimesh = Arc::new(match oriented {
+        let trimesh = match oriented {
             Some(t) => t,
             None => build(TriMeshFlags::empty()).expect("a validated mesh has triangles"),
-        });
+        };
         Solid {
-            shape: SharedShape(trimesh.clone()),
-            triangles: trimesh,
+            shape: SharedShape::new(trimesh),
+            tree: Arc::new(ObbTree::new(&mesh.vertices, &mesh.triangles)),
             witness: mesh.vertices[mesh.triangles[0][0] as usize],
             closed,
             is_box: false,
@@ -208,7 +208,8 @@ impl CollisionWorld {
     /// within `margin` of it (a box with rounded edges and corners), so
     /// that intersecting it means being at most `margin` from the obstacle,
     /// exactly. Slower to test than [`Self::inflated`]; used for proximity,
-    /// not for edge validation.
+    /// not for edge validation. Grown worlds answer collision queries only:
+    /// their contacts and distances are the original obstacles'.
     pub fn within(&self, margin: Real) -> CollisionWorld {
         self.grown(margin, true)
     }
@@ -227,7 +228,17 @@ impl CollisionWorld {
                         o.pose,
                     )
                 }
-                _ => o.with_margin(margin),
+                Some(c) => {
+                    // parry3d's rounded box is exactly the points within
+                    // `margin` of the box, and tests faster than triangles.
+                    let h = c.half_extents;
+                    let solid = Solid {
+                        shape: SharedShape::round_cuboid(h.x, h.y, h.z, margin),
+                        ..o.solid.clone()
+                    };
+                    Obstacle::new(o.name.clone(), solid, o.pose)
+                }
+                None => o.with_margin(margin),
             })
             .collect();
         CollisionWorld::new(self.part.clone(), obstacles)
@@ -270,7 +281,7 @@ impl CollisionWorld {
             // parry3d 0.25's cuboid–cuboid `distance` is wrong (0.160 m for
             // two boxes 1 mm apart), so boxes go through their triangles too.
             let relative = o.pose.inv_mul(q);
-            mesh_pair::within(&part.triangles, &relative, &o.solid.triangles, o.margin)
+            mesh_pair::within(&part.tree, &relative, &o.solid.tree, o.margin)
         };
         if surfaces {
             return true;
@@ -342,21 +353,16 @@ impl CollisionWorld {
         max_distance: Real,
         centre: &td::V,
     ) -> Option<mesh_pair::ClosestPair> {
-        let best = mesh_pair::closest(
-            &self.part.triangles,
-            relative,
-            &o.solid.triangles,
-            max_distance,
-        )?;
+        let best = mesh_pair::closest(&self.part.tree, relative, &o.solid.tree, max_distance)?;
         let facing = |p: &mesh_pair::ClosestPair| {
-            let t = triangle(&o.solid.triangles, p.triangles.1);
+            let t = triangle(&o.solid.tree, p.triangles.1);
             let to_part = centre - p.on_b;
             td::normal(&t).map_or(0.0, |n| n.dot(&to_part).abs() / to_part.norm().max(1e-12))
         };
         let ties = mesh_pair::within_pairs(
-            &self.part.triangles,
+            &self.part.tree,
             relative,
-            &o.solid.triangles,
+            &o.solid.tree,
             (best.distance + TIE) as Real,
         );
         Some(
@@ -384,13 +390,8 @@ impl CollisionWorld {
     pub fn distance_to(&self, q: &Config, i: usize, max_distance: Real) -> Option<Real> {
         let o = &self.obstacles[i];
         let relative = o.pose.inv_mul(q);
-        mesh_pair::closest(
-            &self.part.triangles,
-            &relative,
-            &o.solid.triangles,
-            max_distance,
-        )
-        .map(|p| p.distance as Real)
+        mesh_pair::closest(&self.part.tree, &relative, &o.solid.tree, max_distance)
+            .map(|p| p.distance as Real)
     }
 }
 
@@ -402,9 +403,8 @@ fn to_point(v: &td::V) -> Point3<Real> {
     Point3::new(v.x as Real, v.y as Real, v.z as Real)
 }
 
-fn triangle(m: &TriMesh, i: u32) -> td::Tri {
-    let t = m.triangle(i);
-    [to_v(&t.a), to_v(&t.b), to_v(&t.c)]
+fn triangle(m: &ObbTree, i: u32) -> td::Tri {
+    m.triangle(i).map(|p| to_v(&p))
 }
 
 /// The outward normal of the feature of `o` closest to the part (in `o`'s
@@ -412,7 +412,7 @@ fn triangle(m: &TriMesh, i: u32) -> td::Tri {
 /// [`FEATURE_GAP`] the direction to the part. Faces of surfaces (which have
 /// no outside) are turned towards the part.
 fn feature_normal(o: &Obstacle, pair: &mesh_pair::ClosestPair, centre: &td::V) -> Vector3<Real> {
-    let t = triangle(&o.solid.triangles, pair.triangles.1);
+    let t = triangle(&o.solid.tree, pair.triangles.1);
     let to_part = pair.on_a - pair.on_b;
     let on_face = barycentric(&t, &pair.on_b).iter().all(|&w| w > 1.0e-6);
     let n = match td::normal(&t) {

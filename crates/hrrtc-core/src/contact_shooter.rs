@@ -9,20 +9,30 @@
 //! that its contact point (the middle of its vertices nearest the plane) sits
 //! on the sampled point, lifted along n_c to the middle of the contact band.
 //! The contact band is the set of configurations that the planner's validator
-//! accepts (so at least δ/2 from every box obstacle, see `validation`) and
-//! that come within δ/2 + `tolerance` of an obstacle. A sample outside the
-//! band (the real surface is not exactly the plane, or another obstacle is
-//! near) is pushed along n_c by bisection, out if it penetrates, in if it
-//! floats, until it is in the band; one that cannot be is rejected, counted by
-//! reason.
+//! accepts (so at least δ/2 from every obstacle, see `validation`) and that
+//! rest on the contact face: some lowest vertex of the part has, within
+//! δ/2 + `tolerance` straight below it along −n_c, a face whose normal is
+//! within about 25° of n_c. Being within that distance of any obstacle is
+//! not enough: a part pushed past the face's edge would be "in contact"
+//! because a wall beside it is near. A sample outside the band (the real surface is not
+//! exactly the plane, or another obstacle is near) is pushed along n_c by
+//! bisection, out if it penetrates, in if it floats, until it is in the band;
+//! one that cannot be is rejected, counted by reason.
+
+use parry3d::bounding_volume::Aabb;
+use parry3d::query::Ray;
 
 use crate::collision::CollisionWorld;
 use crate::haptic_sampling::Ellipse;
 use crate::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use crate::operator::{contact_point, tangent_of, Contact};
+use crate::operator::{contact_point, tangent_of, Contact, CONTACT_POINT_BAND};
 use crate::rng::Rng;
 use crate::validation::Validator;
 use crate::{Config, Real};
+
+/// A contact belongs to the contact face when its normal is within about
+/// 25° of n_c (cosine).
+const FACE_ALIGNMENT: Real = 0.9;
 
 /// Width of the contact band beyond the validator's δ/2 margin (metres).
 pub const DEFAULT_CONTACT_TOLERANCE: Real = 0.002;
@@ -98,6 +108,8 @@ pub struct ContactShooter {
     vertices: Vec<Point3<Real>>,
     /// Obstacles grown to δ/2 + tolerance, rounded: the band's outer edge.
     band: CollisionWorld,
+    /// The obstacles as they are, to look for the face under the part.
+    world: CollisionWorld,
     margin: Real,
 }
 
@@ -116,6 +128,7 @@ impl ContactShooter {
             params,
             vertices: world.part.vertices.clone(),
             band: world.within(margin + params.tolerance),
+            world: world.clone(),
             margin,
         }
     }
@@ -213,7 +226,8 @@ impl ContactShooter {
     ) -> Result<Config, Rejection> {
         let tol = self.params.tolerance;
         let at = self.placement(point, orientation, contact);
-        let in_band = |q: &Config| self.band.first_collision(q).is_some();
+        let in_band =
+            |q: &Config| self.band.first_collision(q).is_some() && self.rests_on_face(q, contact);
         let space = &validator.space;
 
         let q = at(self.margin + tol / 2.0);
@@ -262,6 +276,58 @@ impl ContactShooter {
             Err(Rejection::Floating)
         }
     }
+}
+
+impl ContactShooter {
+    /// Whether some lowest vertex of the part at `q` has a face facing n_c
+    /// within the band straight below it.
+    fn rests_on_face(&self, q: &Config, contact: &Contact) -> bool {
+        let n = contact.normal.into_inner();
+        let reach = self.margin + self.params.tolerance;
+        let height = |v: &Point3<Real>| (q * v - contact.plane_point).dot(&n);
+        let low = self
+            .vertices
+            .iter()
+            .map(height)
+            .fold(Real::INFINITY, Real::min);
+        self.vertices
+            .iter()
+            .filter(|v| height(v) <= low + CONTACT_POINT_BAND)
+            .any(|v| {
+                let from = q * v;
+                let ray = Ray::new(from, -n);
+                let reach_box = Aabb::from_points([from, from - n * reach]);
+                self.world.obstacles_near(&reach_box).any(|i| {
+                    let o = &self.world.obstacles[i];
+                    o.solid
+                        .shape
+                        .cast_ray_and_get_normal(&o.pose, &ray, reach, true)
+                        .is_some_and(|hit| hit.normal.dot(&n).abs() >= FACE_ALIGNMENT)
+                })
+            })
+    }
+}
+
+/// The distance from the part at `q` to the contact face of `contact`: to
+/// the nearest obstacle whose point nearest to the part is on the contact
+/// plane within `slack` and faces the part along n_c (the wall beside a face
+/// faces sideways), searching up to `max_distance`.
+pub fn face_distance(
+    world: &CollisionWorld,
+    q: &Config,
+    contact: &Contact,
+    max_distance: Real,
+    slack: Real,
+) -> Option<Real> {
+    world
+        .contacts(q, max_distance)
+        .into_iter()
+        .filter(|c| {
+            let height = (c.point_on_obstacle - contact.plane_point).dot(&contact.normal);
+            height.abs() <= slack && c.normal.dot(&contact.normal) >= FACE_ALIGNMENT
+        })
+        .map(|c| c.distance)
+        .min_by(Real::total_cmp)
 }
 
 /// I-RRT-C: a point drawn uniformly over the contact plane where it crosses

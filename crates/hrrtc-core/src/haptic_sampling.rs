@@ -128,12 +128,19 @@ impl Ellipse {
 /// Equation 1: the angle between f_u and the normal taken towards the
 /// surface; 0 for f_u = 0.
 pub fn phi(force: &Vector3<Real>, normal: &Unit<Vector3<Real>>) -> Real {
-    let f = force.norm();
-    if !(f > 0.0 && f.is_finite()) {
+    let f = force.cast::<f64>();
+    let norm = f.norm();
+    if !(norm > 0.0 && norm.is_finite()) {
         return 0.0;
     }
-    let towards_surface = -normal.into_inner();
-    (force.dot(&towards_surface) / f).clamp(-1.0, 1.0).acos()
+    let towards_surface = -normal.into_inner().cast::<f64>();
+    (f.dot(&towards_surface) / norm).clamp(-1.0, 1.0).acos() as Real
+}
+
+/// ‖f‖ without overflow: in f32 the squares of a 2·10¹⁹ N force are
+/// infinite, which would give the smallest ellipse instead of the largest.
+fn magnitude(f: &Vector3<Real>) -> Real {
+    f.cast::<f64>().norm() as Real
 }
 
 /// Equation 3, with a sign: θ = the angle from t_c to Δ_t, measured about
@@ -157,7 +164,7 @@ pub fn theta(delta_p: &Vector3<Real>, contact: &Contact, min_motion: Real) -> Op
 /// returned in the ellipse.
 pub fn haptic_ellipse(contact: &Contact, params: &EllipseParams, last_theta: Real) -> Ellipse {
     // Lines 2–4: f_u, n_c and Δp come with the contact.
-    let f = contact.force.norm();
+    let f = magnitude(&contact.force);
     let f = if f.is_finite() { f } else { 0.0 };
     // Line 5 and equation 2.
     let phi = if params.use_phi {

@@ -34,6 +34,7 @@ pub mod haptic_sampling;
 pub mod mesh;
 pub mod mesh_pair;
 pub mod nn;
+pub mod obb_tree;
 pub mod operator;
 pub mod path;
 pub mod planner;

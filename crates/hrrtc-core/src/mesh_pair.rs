@@ -3,20 +3,18 @@
 //! parry3d's composite–composite queries search the second mesh's tree once
 //! for every triangle of the first whose box meets it: on two interlocked
 //! parts of a thousand triangles each that is hundreds of searches per
-//! check. Here both bounding-volume trees are descended together
-//! (`Bvh::leaf_pairs`): a pair of nodes is opened only if the first node's
-//! box, moved into the second mesh's frame, comes within the margin of the
-//! second node's box, so the work follows the region where the surfaces
-//! meet. Leaves are tested exactly ([`crate::triangle_distance`]).
+//! check. Here both trees of oriented boxes ([`ObbTree`]) are descended
+//! together: a pair of nodes is opened only if the first node's box, moved
+//! into the second mesh's frame, comes within the margin of the second's,
+//! so the work follows the region where the surfaces meet. Leaves are
+//! tested exactly ([`crate::triangle_distance`]).
 //!
 //! `pose` always places mesh `a` in the frame of mesh `b`.
 
 use std::cell::Cell;
 
-use parry3d::bounding_volume::{Aabb, BoundingVolume};
-use parry3d::shape::TriMesh;
-
 use crate::na::{Isometry3, Point3};
+use crate::obb_tree::ObbTree;
 use crate::triangle_distance::{self as td, Tri, V};
 use crate::Real;
 
@@ -32,61 +30,44 @@ pub struct ClosestPair {
     pub distance: f64,
 }
 
-fn corners(m: &TriMesh, i: u32, pose: Option<&Isometry3<Real>>) -> Tri {
-    let t = m.triangle(i);
+fn corners(m: &ObbTree, i: u32, pose: Option<&Isometry3<Real>>) -> Tri {
     let at = |p: Point3<Real>| {
         let p = pose.map_or(p, |q| q * p);
         V::new(p.x as f64, p.y as f64, p.z as f64)
     };
-    [at(t.a), at(t.b), at(t.c)]
+    m.triangle(i).map(at)
 }
 
-/// The gap between two boxes (0 when they overlap).
-fn gap(a: &Aabb, b: &Aabb) -> Real {
-    let d = (b.mins - a.maxs)
-        .sup(&(a.mins - b.maxs))
-        .sup(&Default::default());
-    d.norm()
+fn parts(pose: &Isometry3<Real>) -> (crate::na::Matrix3<Real>, crate::na::Vector3<Real>) {
+    (
+        *pose.rotation.to_rotation_matrix().matrix(),
+        pose.translation.vector,
+    )
 }
 
 /// Whether some triangle of `a` comes within `margin` of one of `b` (for
 /// `margin` 0: whether the surfaces intersect or touch).
-pub fn within(a: &TriMesh, pose: &Isometry3<Real>, b: &TriMesh, margin: Real) -> bool {
-    let (ba, bb) = (a.bvh(), b.bvh());
-    if !ba
-        .root_aabb()
-        .transform_by(pose)
-        .intersects(&bb.root_aabb().loosened(margin))
-    {
-        return false;
-    }
+pub fn within(a: &ObbTree, pose: &Isometry3<Real>, b: &ObbTree, margin: Real) -> bool {
+    let (r, t) = parts(pose);
     let m = margin as f64;
-    ba.leaf_pairs(bb, |na, nb| {
-        na.aabb()
-            .transform_by(pose)
-            .intersects(&nb.aabb().loosened(margin))
+    a.pairs(&r, &t, b, &|| margin, &mut |i, j| {
+        td::within(&corners(a, i, Some(pose)), &corners(b, j, None), m)
     })
-    .any(|(i, j)| td::within(&corners(a, i, Some(pose)), &corners(b, j, None), m))
 }
 
 /// The closest pair of triangles of `a` and `b` no farther apart than
 /// `max_distance`, if any.
 pub fn closest(
-    a: &TriMesh,
+    a: &ObbTree,
     pose: &Isometry3<Real>,
-    b: &TriMesh,
+    b: &ObbTree,
     max_distance: Real,
 ) -> Option<ClosestPair> {
-    let (ba, bb) = (a.bvh(), b.bvh());
-    if gap(&ba.root_aabb().transform_by(pose), &bb.root_aabb()) > max_distance {
-        return None;
-    }
-    // Node pairs farther apart than the best pair found so far are pruned.
+    let (r, t) = parts(pose);
+    // Pairs of boxes farther apart than the best pair so far are pruned.
     let bound = Cell::new(max_distance);
     let mut best: Option<ClosestPair> = None;
-    for (i, j) in ba.leaf_pairs(bb, |na, nb| {
-        gap(&na.aabb().transform_by(pose), &nb.aabb()) <= bound.get()
-    }) {
+    a.pairs(&r, &t, b, &|| bound.get(), &mut |i, j| {
         let (d, on_a, on_b) = td::distance(&corners(a, i, Some(pose)), &corners(b, j, None));
         if d <= bound.get() as f64 && best.is_none_or(|p| d < p.distance) {
             best = Some(ClosestPair {
@@ -96,36 +77,35 @@ pub fn closest(
                 distance: d,
             });
             bound.set(d as Real);
-            if d == 0.0 {
-                break;
-            }
         }
-    }
+        d == 0.0
+    });
     best
 }
 
 /// Every pair of triangles of `a` and `b` no farther apart than
 /// `max_distance`.
 pub fn within_pairs(
-    a: &TriMesh,
+    a: &ObbTree,
     pose: &Isometry3<Real>,
-    b: &TriMesh,
+    b: &ObbTree,
     max_distance: Real,
 ) -> Vec<ClosestPair> {
-    let (ba, bb) = (a.bvh(), b.bvh());
-    ba.leaf_pairs(bb, |na, nb| {
-        gap(&na.aabb().transform_by(pose), &nb.aabb()) <= max_distance
-    })
-    .filter_map(|(i, j)| {
+    let (r, t) = parts(pose);
+    let mut out = Vec::new();
+    a.pairs(&r, &t, b, &|| max_distance, &mut |i, j| {
         let (d, on_a, on_b) = td::distance(&corners(a, i, Some(pose)), &corners(b, j, None));
-        (d <= max_distance as f64).then_some(ClosestPair {
-            triangles: (i, j),
-            on_a,
-            on_b,
-            distance: d,
-        })
-    })
-    .collect()
+        if d <= max_distance as f64 {
+            out.push(ClosestPair {
+                triangles: (i, j),
+                on_a,
+                on_b,
+                distance: d,
+            });
+        }
+        false
+    });
+    out
 }
 
 #[cfg(test)]
@@ -134,9 +114,14 @@ mod tests {
     use crate::mesh::Mesh;
     use crate::na::{Translation3, UnitQuaternion, Vector3};
     use parry3d::query;
+    use parry3d::shape::TriMesh;
 
     fn trimesh(m: &Mesh) -> TriMesh {
         TriMesh::new(m.vertices.clone(), m.triangles.clone()).unwrap()
+    }
+
+    fn tree(m: &Mesh) -> ObbTree {
+        ObbTree::new(&m.vertices, &m.triangles)
     }
 
     /// A bumpy sphere-like mesh of about `2 n²` triangles.
@@ -172,7 +157,9 @@ mod tests {
 
     #[test]
     fn agrees_with_parry_on_random_poses() {
-        let (a, b) = (trimesh(&ball(16, 0.1)), trimesh(&ball(20, 0.12)));
+        let (ma, mb) = (ball(16, 0.1), ball(20, 0.12));
+        let (pa, pb) = (trimesh(&ma), trimesh(&mb));
+        let (a, b) = (tree(&ma), tree(&mb));
         let mut rng = crate::rng::Rng::new(3);
         let (mut hits, mut near, mut parry_off) = (0, 0, 0);
         for k in 0..400 {
@@ -188,7 +175,7 @@ mod tests {
             ));
             let pose = Isometry3::from_parts(Translation3::from(t), r);
             let id = Isometry3::identity();
-            let d = query::distance(&pose, &a, &id, &b).unwrap();
+            let d = query::distance(&pose, &pa, &id, &pb).unwrap();
             let hit = within(&a, &pose, &b, 0.0);
             assert_eq!(hit, d == 0.0, "distance {d}");
             let m = 0.02;
@@ -200,8 +187,8 @@ mod tests {
             let off = c.is_some_and(|c| (c.distance as Real - d).abs() >= 5e-5);
             if k % 20 == 0 || off {
                 // Against every pair of triangles.
-                let brute = (0..a.indices().len() as u32)
-                    .flat_map(|i| (0..b.indices().len() as u32).map(move |j| (i, j)))
+                let brute = (0..a.len() as u32)
+                    .flat_map(|i| (0..b.len() as u32).map(move |j| (i, j)))
                     .map(|(i, j)| {
                         td::distance(&corners(&a, i, Some(&pose)), &corners(&b, j, None)).0
                     })

@@ -8,10 +8,12 @@
 //! OperatorThread and the benchmark harness both call [`OperatorState::update`].
 //!
 //! Contact mode starts when the part touches a surface: it collides, or it
-//! comes closer than a small threshold to a box obstacle (I-RRT-C entered
-//! contact on such a threshold, since an operator without force feedback
-//! rarely lands exactly on a surface). It ends as soon as neither holds. Mesh
-//! obstacles count when the part collides with them.
+//! comes closer than a small threshold to an obstacle, box or mesh (I-RRT-C
+//! entered contact on such a threshold, since an operator without force
+//! feedback rarely lands exactly on a surface). It ends as soon as neither
+//! holds. The normal n_c is the touched face's, not the direction between
+//! two closest points, which rounding turns at micrometre gaps (see
+//! `CollisionWorld::contacts`).
 //!
 //! The sampling surface is the plane through the first contact of the episode,
 //! with the normal at that first contact (paper, section III). The paper
@@ -42,12 +44,12 @@ use crate::haptic_sampling::{haptic_ellipse, Ellipse, EllipseParams};
 use crate::na::{Point3, Unit, UnitQuaternion, Vector3};
 use crate::{Config, Real};
 
-/// Distance below which the part is in contact with a box obstacle (metres).
+/// Distance below which the part is in contact with an obstacle (metres).
 pub const DEFAULT_CONTACT_THRESHOLD: Real = 0.003;
 
 /// Vertices within this distance of the one nearest the plane share the
 /// contact (a face lying on the plane touches along its whole area).
-const CONTACT_POINT_BAND: Real = 0.001;
+pub const CONTACT_POINT_BAND: Real = 0.001;
 
 /// One reading of the device, in the scene frame (SI units).
 #[derive(Clone, Copy, Debug)]
@@ -105,7 +107,7 @@ pub struct OperatorState {
 #[derive(Clone)]
 pub struct ContactDetector {
     world: CollisionWorld,
-    /// Every point within the threshold of a box obstacle: "closer than the
+    /// Every point within the threshold of an obstacle: "closer than the
     /// threshold" is then one intersection test.
     near: CollisionWorld,
     threshold: Real,
@@ -115,7 +117,7 @@ pub struct ContactDetector {
 
 impl ContactDetector {
     /// For the part of `world` (whose distinct vertices locate its contact
-    /// point), in contact within `threshold` of a box obstacle.
+    /// point), in contact within `threshold` of an obstacle.
     pub fn new(world: &CollisionWorld, threshold: Real) -> Self {
         ContactDetector {
             world: world.clone(),

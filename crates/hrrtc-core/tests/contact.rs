@@ -219,6 +219,16 @@ fn degenerate_pushes_have_defined_ellipses() {
     assert!(
         (e.semi_major - e.semi_minor).abs() < 1e-6 && (e.area() - params.min_area).abs() < 1e-7
     );
+    // A force whose square overflows f32 is the largest force, not none.
+    let e = haptic_ellipse(
+        &flat_contact(Vector3::new(0.0, 0.0, -2.0e19), Vector3::zeros()),
+        &params,
+        0.0,
+    );
+    assert!(
+        (e.area() - params.max_area).abs() < 1e-3 * params.max_area,
+        "{e:?}"
+    );
     // No motion keeps the last θ.
     let e = haptic_ellipse(
         &flat_contact(push(5.0, 0.5), Vector3::zeros()),

@@ -17,7 +17,14 @@ use hrrtc_core::scene::Scene;
 use hrrtc_core::{Config, Real};
 
 /// The scenes scenes/README.md documents.
-const SHIPPED: [&str; 4] = ["free", "wall_hole", "narrow_tunnels", "crossing_planes"];
+const SHIPPED: [&str; 6] = [
+    "free",
+    "wall_hole",
+    "narrow_tunnels",
+    "crossing_planes",
+    "peg_in_hole",
+    "ring_puzzle",
+];
 
 /// How close (in the configuration-space metric, metres) the route's ends
 /// must be to the start and goal poses.
@@ -165,7 +172,13 @@ fn shipped_scenes_load_and_their_routes_are_valid_paths() {
 
 #[test]
 fn the_obstacle_scenes_are_not_solved_by_the_direct_edge() {
-    for name in ["wall_hole", "narrow_tunnels", "crossing_planes"] {
+    for name in [
+        "wall_hole",
+        "narrow_tunnels",
+        "crossing_planes",
+        "peg_in_hole",
+        "ring_puzzle",
+    ] {
         let scene = load(name);
         let base = PlannerBase::new(
             Problem::of(&scene),

@@ -10,8 +10,8 @@
 //! - [`convert`]: the wire's `f64` poses and vectors from and to the core's
 //!   `f32` types, without single-precision noise in what goes out.
 //! - [`logging`]: the programs' log set-up and command-line reading.
-//! - `testing` (feature `test-util`): waiting for a condition, watching the
-//!   daemon's streams.
+//! - `testing` and `pyenv` (feature `test-util`): waiting for a condition,
+//!   watching the daemon's streams, a Python with the tests' packages.
 //!
 //! The planner core stays free of sockets; this crate sits above it and the
 //! wire types, and below the daemon, the arm and the command line.
@@ -21,6 +21,8 @@ pub mod convert;
 pub mod device;
 pub mod droplog;
 pub mod logging;
+#[cfg(feature = "test-util")]
+pub mod pyenv;
 pub mod socket;
 #[cfg(feature = "test-util")]
 pub mod testing;

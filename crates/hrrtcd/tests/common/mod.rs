@@ -7,7 +7,7 @@
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use hrrtc_link::{ControlClient, DevicePublisher, LinkError};
 use hrrtc_proto::{decode_event, Command, DeviceState, Event, Pose, Reply, Response, Status};
@@ -218,76 +218,7 @@ pub fn noise(seed: u64, len: usize) -> Vec<u8> {
         .collect()
 }
 
-/// Python with pyzmq and msgpack: `$HRRTC_PYTHON` if set, else a virtual
-/// environment in `target/pyenv`, created once (with a lock file, so
-/// concurrent test runs do not race) by `python3 -m venv` and pip.
+/// Python with the tests' packages (see `hrrtc_link::pyenv`).
 pub fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("HRRTC_PYTHON") {
-        return p.into();
-    }
-    let env = workspace().join("target/pyenv");
-    let python = env.join("bin/python");
-    let ready = env.join(".hrrtc-ready");
-    if ready.exists() {
-        return python;
-    }
-    // `target/` may not exist yet (a build into another target directory).
-    std::fs::create_dir_all(workspace().join("target")).unwrap();
-    let lock_path = workspace().join("target/pyenv.lock");
-    let until = Instant::now() + Duration::from_secs(600);
-    let _lock = loop {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&lock_path)
-        {
-            Ok(f) => break LockFile(lock_path.clone(), f),
-            Err(_) if ready.exists() => return python,
-            Err(_) => {
-                // A lock left by a killed run is older than any real install.
-                let stale = std::fs::metadata(&lock_path)
-                    .and_then(|m| m.modified())
-                    .is_ok_and(|t| t.elapsed().unwrap_or_default() > Duration::from_secs(600));
-                if stale {
-                    let _ = std::fs::remove_file(&lock_path);
-                }
-                assert!(Instant::now() < until, "waited too long for {lock_path:?}");
-                std::thread::sleep(Duration::from_millis(200));
-            }
-        }
-    };
-    if ready.exists() {
-        return python;
-    }
-    let run = |cmd: &mut std::process::Command| {
-        let out = cmd.output().expect("runs");
-        assert!(
-            out.status.success(),
-            "{cmd:?} failed:\n{}\n{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
-    run(std::process::Command::new("python3")
-        .args(["-m", "venv"])
-        .arg(&env));
-    run(std::process::Command::new(&python).args([
-        "-m",
-        "pip",
-        "install",
-        "--quiet",
-        "--disable-pip-version-check",
-        "pyzmq",
-        "msgpack",
-    ]));
-    std::fs::write(&ready, b"pyzmq msgpack\n").unwrap();
-    python
-}
-
-struct LockFile(PathBuf, std::fs::File);
-
-impl Drop for LockFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
+    hrrtc_link::pyenv::python()
 }

@@ -168,6 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Table::Two => "table2",
         Table::Three => "table3",
         Table::Ablation => "ablation",
+        Table::Meshes => "meshes",
         Table::Smoke => "smoke",
     };
     let (name, title) = if args.realtime {

@@ -16,6 +16,9 @@ pub enum Table {
     #[value(name = "3")]
     Three,
     Ablation,
+    /// Contact planning on the mesh scenes (not in the paper): H-RRT-C,
+    /// haptic I-RRT-C and BiRRT on peg_in_hole and ring_puzzle.
+    Meshes,
     /// A quick check of the whole harness on wall_hole (not in the paper).
     Smoke,
 }
@@ -96,6 +99,33 @@ fn birrt(scene: &'static str) -> Row {
 
 pub fn rows(table: Table) -> Vec<Row> {
     match table {
+        Table::Meshes => ["peg_in_hole", "ring_puzzle"]
+            .into_iter()
+            .flat_map(|scene| {
+                [
+                    hrrtc(scene, 0.1, None),
+                    Row {
+                        label: "Haptic I-RRT-C".into(),
+                        scene,
+                        alpha: 0.0,
+                        planner: interactive(
+                            0.0,
+                            ShooterKind::Irrtc,
+                            ShooterParams::default(),
+                            EllipseParams::default(),
+                        ),
+                        operator: Operator::Haptic,
+                        keep_first_plane: false,
+                        paper: None,
+                    },
+                    birrt(scene),
+                ]
+                .map(|mut r| {
+                    r.label = format!("{scene}: {}", r.label);
+                    r
+                })
+            })
+            .collect(),
         Table::Smoke => vec![
             hrrtc("wall_hole", 0.0, None),
             hrrtc("wall_hole", 0.5, None),

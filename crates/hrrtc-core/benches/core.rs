@@ -18,7 +18,14 @@ fn scenes_dir() -> PathBuf {
 
 fn shipped() -> Vec<(String, Arc<Scene>)> {
     let mut out = Vec::new();
-    for name in ["free", "wall_hole", "narrow_tunnels", "crossing_planes"] {
+    for name in [
+        "free",
+        "wall_hole",
+        "narrow_tunnels",
+        "crossing_planes",
+        "peg_in_hole",
+        "ring_puzzle",
+    ] {
         let p = scenes_dir().join(format!("{name}.toml"));
         if p.exists() {
             out.push((

@@ -30,6 +30,16 @@ use crate::solidity::{self, Solidity};
 use crate::triangle_distance as td;
 use crate::{Config, Real};
 
+/// One connected piece of a solid, for the containment test: parry3d's
+/// shape of it alone (a mesh piece with its pseudo-normals), a point on its
+/// surface, and its box, in the solid's frame.
+#[derive(Clone)]
+pub struct Body {
+    pub shape: SharedShape,
+    pub witness: Point3<Real>,
+    pub aabb: Aabb,
+}
+
 /// A shape that keeps what the containment test needs.
 #[derive(Clone)]
 pub struct Solid {
@@ -38,12 +48,14 @@ pub struct Solid {
     /// The shape's triangles (a box's twelve) in a tree, for the mesh–mesh
     /// queries.
     pub tree: Arc<ObbTree>,
-    /// A point on the surface (a vertex), in the shape's frame.
-    pub witness: Point3<Real>,
-    /// Whether `shape.contains_point` means "inside the solid": true for
-    /// boxes and for the meshes [`solidity::classify`] calls solid.
+    /// Whether the shape has an inside: true for boxes and for the meshes
+    /// [`solidity::classify`] calls solid.
     pub closed: bool,
     pub is_box: bool,
+    /// The connected pieces of a closed shape (none for a surface). CAD
+    /// exports overlap shells freely, and "inside" is decided piece by
+    /// piece: inside the nearest face of the whole mesh may be outside it.
+    pub bodies: Vec<Body>,
     /// What the solidity test decided (a box is [`Solidity::Solid`]).
     pub solidity: Solidity,
     /// The shape's distinct vertices in its frame (a box's eight corners, a
@@ -65,10 +77,15 @@ impl Solid {
     pub fn cuboid(size: [Real; 3]) -> Solid {
         let h = Vector3::new(size[0], size[1], size[2]) / 2.0;
         let m = Mesh::cuboid(size);
+        let shape = SharedShape::new(Cuboid::new(h));
         Solid {
-            shape: SharedShape::new(Cuboid::new(h)),
+            bodies: vec![Body {
+                shape: shape.clone(),
+                witness: Point3::from(h),
+                aabb: Aabb::new(Point3::from(-h), Point3::from(h)),
+            }],
+            shape,
             tree: Arc::new(ObbTree::new(&m.vertices, &m.triangles)),
-            witness: Point3::from(h),
             closed: true,
             is_box: true,
             solidity: Solidity::Solid,
@@ -76,37 +93,62 @@ impl Solid {
         }
     }
 
-    /// A mesh solid or surface: `mesh` is classified (an inward-wound closed
-    /// mesh is turned outwards in place, see [`solidity`]), and solids get
-    /// containment tests.
+    /// A mesh solid or surface: `mesh` is classified (pieces wound inwards
+    /// are turned outwards in place, see [`solidity`]), and the pieces of a
+    /// solid get containment tests.
     pub fn mesh(mesh: &mut Mesh) -> Solid {
         mesh.weld();
         let mut solidity = solidity::classify(mesh);
-        let build =
-            |flags| TriMesh::with_flags(mesh.vertices.clone(), mesh.triangles.clone(), flags);
-        let oriented = solidity
-            .is_solid()
-            .then(|| build(TriMeshFlags::ORIENTED).ok())
-            .flatten()
-            .filter(|t| t.pseudo_normals().is_some());
-        let closed = oriented.is_some();
-        if solidity.is_solid() && !closed {
-            // parry3d could not orient it after all: surface only.
-            solidity = Solidity::Inconsistent { bad_edges: 0 };
+        let mut bodies = Vec::new();
+        if solidity.is_solid() {
+            for piece in solidity::components(mesh) {
+                let triangles: Vec<[u32; 3]> = piece.iter().map(|&t| mesh.triangles[t]).collect();
+                let body = TriMesh::with_flags(
+                    mesh.vertices.clone(),
+                    triangles.clone(),
+                    TriMeshFlags::ORIENTED,
+                )
+                .ok()
+                .filter(|t| t.pseudo_normals().is_some());
+                match body {
+                    Some(t) => bodies.push(Body {
+                        aabb: t.local_aabb(),
+                        witness: mesh.vertices[triangles[0][0] as usize],
+                        shape: SharedShape::new(t),
+                    }),
+                    None => {
+                        // parry3d could not orient it after all: surface only.
+                        solidity = Solidity::Inconsistent { bad_edges: 0 };
+                        bodies.clear();
+                        break;
+                    }
+                }
+            }
         }
-        let trimesh = match oriented {
-            Some(t) => t,
-            None => build(TriMeshFlags::empty()).expect("a validated mesh has triangles"),
-        };
+        let trimesh = TriMesh::with_flags(
+            mesh.vertices.clone(),
+            mesh.triangles.clone(),
+            TriMeshFlags::empty(),
+        )
+        .expect("a validated mesh has triangles");
         Solid {
             shape: SharedShape::new(trimesh),
             tree: Arc::new(ObbTree::new(&mesh.vertices, &mesh.triangles)),
-            witness: mesh.vertices[mesh.triangles[0][0] as usize],
-            closed,
+            closed: !bodies.is_empty(),
             is_box: false,
+            bodies,
             solidity,
             vertices: mesh.vertices.clone(),
         }
+    }
+
+    /// Whether `p` (scene frame) is inside the solid placed at `pose`:
+    /// inside one of its pieces. Always false for a surface.
+    pub fn contains_point(&self, pose: &Isometry3<Real>, p: &Point3<Real>) -> bool {
+        let local = pose.inverse_transform_point(p);
+        self.bodies
+            .iter()
+            .any(|b| b.aabb.contains_local_point(&local) && b.shape.contains_local_point(&local))
     }
 }
 
@@ -159,7 +201,7 @@ pub struct SceneContact {
     /// [`FEATURE_GAP`], the direction to the part.
     pub normal: Unit<Vector3<Real>>,
     /// Separation distance; negative when penetrating a box, 0 when the
-    /// part's surface crosses a mesh's.
+    /// part's surface crosses a mesh's or one holds the other.
     pub distance: Real,
 }
 
@@ -215,6 +257,14 @@ impl CollisionWorld {
     }
 
     fn grown(&self, margin: Real, rounded: bool) -> CollisionWorld {
+        // A grown box is a new box and a rounded one forgets its rounding:
+        // grow the scene's own obstacles only.
+        debug_assert!(
+            self.obstacles
+                .iter()
+                .all(|o| o.margin == 0.0 && o.solid.shape.as_round_cuboid().is_none()),
+            "a grown world is not grown again"
+        );
         let obstacles = self
             .obstacles
             .iter()
@@ -283,20 +333,40 @@ impl CollisionWorld {
             let relative = o.pose.inv_mul(q);
             mesh_pair::within(&part.tree, &relative, &o.solid.tree, o.margin)
         };
-        if surfaces {
-            return true;
+        surfaces || self.contained(q, part_aabb, o)
+    }
+
+    /// Whether a piece of the part is wholly inside a piece of `o`, or a
+    /// piece of `o` wholly inside one of the part's, their surfaces apart.
+    /// (A box is solid for parry3d's tests already, so only a mesh obstacle
+    /// can hold the part; either can be held by a solid part.)
+    fn contained(&self, q: &Config, part_aabb: &Aabb, o: &Obstacle) -> bool {
+        let part = &self.part;
+        if !(part.closed || o.solid.closed) {
+            return false;
         }
-        // A box is solid for parry3d already; meshes are hollow surfaces.
-        if o.solid.closed && !o.solid.is_box && o.aabb.contains(part_aabb) {
-            let p = q * part.witness;
-            if o.solid.shape.contains_point(&o.pose, &p) {
-                return true;
+        let world = |b: &Body, pose: &Isometry3<Real>, whole: &Aabb, single: bool| {
+            if single {
+                *whole
+            } else {
+                b.aabb.transform_by(pose)
             }
-        }
-        if part.closed && part_aabb.contains(&o.aabb) {
-            let p = o.pose * o.solid.witness;
-            if part.shape.contains_point(q, &p) {
-                return true;
+        };
+        let (one_part, one_obstacle) = (part.bodies.len() == 1, o.solid.bodies.len() == 1);
+        let solid_aabb = o.solid.shape.compute_aabb(&o.pose);
+        for pb in &part.bodies {
+            let pa = world(pb, q, part_aabb, one_part);
+            for ob in &o.solid.bodies {
+                let oa = world(ob, &o.pose, &solid_aabb, one_obstacle);
+                if !o.solid.is_box
+                    && oa.contains(&pa)
+                    && ob.shape.contains_point(&o.pose, &(q * pb.witness))
+                {
+                    return true;
+                }
+                if pa.contains(&oa) && pb.shape.contains_point(q, &(o.pose * ob.witness)) {
+                    return true;
+                }
             }
         }
         false
@@ -328,8 +398,13 @@ impl CollisionWorld {
         };
         let relative = o.pose.inv_mul(q);
         let centre = to_v(&(relative * self.part.shape.compute_local_aabb().center()));
-        let pair = self.closest_pair(&relative, o, prediction, &centre)?;
-        if pair.distance == 0.0 && o.solid.is_box {
+        // Held inside the other (surfaces apart) is penetration too.
+        let aabb = self.part.shape.compute_aabb(q);
+        let contained = self.contained(q, &aabb, o);
+        let reach = if contained { Real::MAX } else { prediction };
+        let pair = self.closest_pair(&relative, o, reach, &centre)?;
+        let penetrating = pair.distance == 0.0 || contained;
+        if penetrating && o.solid.is_box {
             // Penetrating a convex box: parry3d gives the depth and normal.
             return parry_contact();
         }
@@ -339,7 +414,11 @@ impl CollisionWorld {
             point_on_part: o.pose * to_point(&pair.on_a),
             point_on_obstacle: o.pose * to_point(&pair.on_b),
             normal: Unit::new_normalize(o.pose.rotation * normal),
-            distance: pair.distance as Real,
+            distance: if penetrating {
+                0.0
+            } else {
+                pair.distance as Real
+            },
         })
     }
 
@@ -389,6 +468,9 @@ impl CollisionWorld {
     /// they intersect), if it is at most `max_distance`.
     pub fn distance_to(&self, q: &Config, i: usize, max_distance: Real) -> Option<Real> {
         let o = &self.obstacles[i];
+        if self.contained(q, &self.part.shape.compute_aabb(q), o) {
+            return Some(0.0);
+        }
         let relative = o.pose.inv_mul(q);
         mesh_pair::closest(&self.part.tree, &relative, &o.solid.tree, max_distance)
             .map(|p| p.distance as Real)

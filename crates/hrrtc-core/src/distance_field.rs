@@ -476,7 +476,7 @@ impl<'a> Sampler<'a> {
             let proj = o.solid.shape.project_point(&o.pose, p, false);
             let d = (proj.point - p).norm();
             if o.solid.closed {
-                if o.solid.shape.contains_point(&o.pose, p) {
+                if o.solid.contains_point(&o.pose, p) {
                     inside = true;
                     depth = depth.min(d);
                 } else {

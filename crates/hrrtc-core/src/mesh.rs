@@ -144,6 +144,9 @@ impl Mesh {
         if self.radius_about_origin() == 0.0 {
             return Err(invalid("all vertices are at the origin".into()));
         }
+        if self.extent() == 0.0 {
+            return Err(invalid("all vertices are at one point".into()));
+        }
         Ok(())
     }
 

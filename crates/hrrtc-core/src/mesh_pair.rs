@@ -64,22 +64,29 @@ pub fn closest(
     max_distance: Real,
 ) -> Option<ClosestPair> {
     let (r, t) = parts(pose);
-    // Pairs of boxes farther apart than the best pair so far are pruned.
-    let bound = Cell::new(max_distance);
+    // Pairs of boxes farther apart than the best pair so far are pruned
+    // (the bound kept in f64, and rounded up for the boxes' f32 test).
+    let bound = Cell::new(max_distance as f64);
     let mut best: Option<ClosestPair> = None;
-    a.pairs(&r, &t, b, &|| bound.get(), &mut |i, j| {
-        let (d, on_a, on_b) = td::distance(&corners(a, i, Some(pose)), &corners(b, j, None));
-        if d <= bound.get() as f64 && best.is_none_or(|p| d < p.distance) {
-            best = Some(ClosestPair {
-                triangles: (i, j),
-                on_a,
-                on_b,
-                distance: d,
-            });
-            bound.set(d as Real);
-        }
-        d == 0.0
-    });
+    a.pairs(
+        &r,
+        &t,
+        b,
+        &|| (bound.get() as Real).next_up(),
+        &mut |i, j| {
+            let (d, on_a, on_b) = td::distance(&corners(a, i, Some(pose)), &corners(b, j, None));
+            if d <= bound.get() && best.is_none_or(|p| d < p.distance) {
+                best = Some(ClosestPair {
+                    triangles: (i, j),
+                    on_a,
+                    on_b,
+                    distance: d,
+                });
+                bound.set(d);
+            }
+            d == 0.0
+        },
+    );
     best
 }
 

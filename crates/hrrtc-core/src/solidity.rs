@@ -10,8 +10,9 @@
 //! opposite windings (COLLADA and SketchUp exports do this) has zero volume
 //! and rounding picks its sign, and a cup without a lid has a volume too.
 //! Everything that fails the edge test is a surface: the part collides with
-//! its triangles only. A closed mesh wound inwards (every normal pointing
-//! in, a common export slip) is turned outwards and used as a solid.
+//! its triangles only. Each connected piece of a solid is a body of its own
+//! (CAD exports overlap shells freely); a piece wound inwards (every normal
+//! pointing in, a common export slip) is turned outwards.
 
 use std::collections::HashMap;
 
@@ -27,8 +28,8 @@ const FLAT_RATIO: Real = 1.0e-6;
 pub enum Solidity {
     /// Watertight, consistently wound, outward.
     Solid,
-    /// Watertight and consistent but wound inwards: the triangles were
-    /// turned and the mesh is a solid.
+    /// Watertight and consistent but some piece was wound inwards: its
+    /// triangles were turned and the mesh is a solid.
     TurnedOutwards,
     /// Some edges belong to one triangle only (a hole, a lid missing).
     Open { boundary_edges: usize },
@@ -52,9 +53,10 @@ impl std::fmt::Display for Solidity {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Solidity::Solid => write!(f, "solid (watertight, wound outwards)"),
-            Solidity::TurnedOutwards => {
-                write!(f, "solid (watertight, was wound inwards: turned outwards)")
-            }
+            Solidity::TurnedOutwards => write!(
+                f,
+                "solid (watertight; pieces wound inwards were turned outwards)"
+            ),
             Solidity::Open { boundary_edges } => {
                 write!(
                     f,
@@ -114,25 +116,68 @@ pub fn classify(mesh: &mut Mesh) -> Solidity {
         };
     }
 
-    let (volume, area) = volume_and_area(mesh);
-    if volume.abs() <= FLAT_RATIO * area.powf(1.5) {
-        return Solidity::Flat;
-    }
-    if volume < 0.0 {
-        for t in &mut mesh.triangles {
-            t.swap(1, 2);
+    // Each connected piece on its own: a piece wound inwards is turned
+    // outwards, even beside outward ones (a piece inside another, a cavity,
+    // is then filled: the part is never let inside a solid).
+    let mut turned = false;
+    for piece in components(mesh) {
+        let (volume, area) = volume_and_area(mesh, &piece);
+        if volume.abs() <= FLAT_RATIO * area.powf(1.5) {
+            return Solidity::Flat;
         }
-        return Solidity::TurnedOutwards;
+        if volume < 0.0 {
+            for &t in &piece {
+                mesh.triangles[t].swap(1, 2);
+            }
+            turned = true;
+        }
     }
-    Solidity::Solid
+    if turned {
+        Solidity::TurnedOutwards
+    } else {
+        Solidity::Solid
+    }
 }
 
-/// The signed volume (divergence theorem, about the mesh's first vertex to
-/// keep the sum well conditioned far from the origin) and the area.
-fn volume_and_area(mesh: &Mesh) -> (Real, Real) {
-    let o = mesh.vertices[0].coords.cast::<f64>();
+/// The triangles of each connected piece of `mesh` (triangles sharing a
+/// vertex are connected), in order of their first triangle.
+pub fn components(mesh: &Mesh) -> Vec<Vec<usize>> {
+    let mut parent: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
+    fn root(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
+    }
+    for &[a, b, c] in &mesh.triangles {
+        for (x, y) in [(a, b), (b, c)] {
+            let (rx, ry) = (root(&mut parent, x), root(&mut parent, y));
+            parent[rx as usize] = ry;
+        }
+    }
+    let mut index: HashMap<u32, usize> = HashMap::new();
+    let mut pieces: Vec<Vec<usize>> = Vec::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let r = root(&mut parent, tri[0]);
+        let k = *index.entry(r).or_insert_with(|| {
+            pieces.push(Vec::new());
+            pieces.len() - 1
+        });
+        pieces[k].push(t);
+    }
+    pieces
+}
+
+/// The signed volume (divergence theorem, about one of its vertices to keep
+/// the sum well conditioned far from the origin) and the area of the
+/// triangles `piece` of `mesh`.
+fn volume_and_area(mesh: &Mesh, piece: &[usize]) -> (Real, Real) {
+    let o = mesh.vertices[mesh.triangles[piece[0]][0] as usize]
+        .coords
+        .cast::<f64>();
     let (mut volume, mut area) = (0.0f64, 0.0f64);
-    for t in &mesh.triangles {
+    for t in piece.iter().map(|&t| &mesh.triangles[t]) {
         let [a, b, c] = t.map(|i| mesh.vertices[i as usize].coords.cast::<f64>() - o);
         volume += a.dot(&b.cross(&c)) / 6.0;
         area += (b - a).cross(&(c - a)).norm() / 2.0;

@@ -264,7 +264,7 @@ impl Face {
             || self.meshes.iter().any(|&j| {
                 let o = &obstacles[j];
                 let x = self.frame * Point3::new(y.x, y.y, FACE_NUDGE);
-                o.solid.shape.contains_point(&o.pose, &x)
+                o.solid.contains_point(&o.pose, &x)
             })
     }
 

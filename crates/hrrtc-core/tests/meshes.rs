@@ -572,3 +572,60 @@ fn the_arms_distance_field_reads_a_mesh_face_as_it_reads_the_box() {
         }
     }
 }
+
+/// Two closed cubes of edge `size` in one mesh, the second moved by `offset`.
+fn two_cubes(size: Real, offset: Vector3<Real>) -> Mesh {
+    let mut m = Mesh::cuboid([size; 3]);
+    let other = Mesh::cuboid([size; 3]);
+    let n = m.vertices.len() as u32;
+    m.vertices.extend(other.vertices.iter().map(|v| v + offset));
+    m.triangles
+        .extend(other.triangles.iter().map(|t| t.map(|i| i + n)));
+    m
+}
+
+#[test]
+fn each_piece_of_a_solid_holds_the_part_on_its_own() {
+    use hrrtc_core::collision::{CollisionWorld, Obstacle, Solid};
+    use hrrtc_core::na::Isometry3;
+    // Overlapping shells, as CAD exports them: cubes [0, 1]³ and
+    // [0.6, 1.6] × [0, 1]². A small cube at (0.3, 0.5, 0.5) is inside the
+    // first, and nearest to a face of the second that faces it.
+    let shells = Solid::mesh(&mut two_cubes(1.0, Vector3::new(0.6, 0.0, 0.0)));
+    assert_eq!(shells.bodies.len(), 2);
+    let world = CollisionWorld::new(
+        Solid::mesh(&mut Mesh::cuboid([0.05; 3])),
+        vec![Obstacle::new(
+            "shells",
+            shells,
+            Isometry3::translation(0.5, 0.5, 0.5),
+        )],
+    );
+    let inside = Config::translation(0.3, 0.5, 0.5);
+    assert!(!world.is_free(&inside), "inside the first shell");
+    assert!(
+        !world.is_free(&Config::translation(1.5, 0.5, 0.5)),
+        "inside the second"
+    );
+    assert!(world.is_free(&Config::translation(2.5, 0.5, 0.5)));
+    // Penetration without surfaces crossing is still a contact, at 0.
+    let c = world.contacts(&inside, 0.001);
+    assert_eq!(c.len(), 1);
+    assert_eq!(c[0].distance, 0.0);
+    assert_eq!(world.distance_to(&inside, 0, 0.001), Some(0.0));
+
+    // A solid part around one of two far-apart small cubes of one obstacle.
+    let pair = Solid::mesh(&mut two_cubes(0.01, Vector3::new(0.5, 0.0, 0.0)));
+    let world = CollisionWorld::new(
+        Solid::mesh(&mut Mesh::cuboid([0.1; 3])),
+        vec![Obstacle::new("pair", pair, Isometry3::identity())],
+    );
+    assert!(
+        !world.is_free(&Config::identity()),
+        "the part swallows the first cube"
+    );
+    assert!(world.is_free(&Config::translation(0.25, 0.0, 0.0)));
+    // The same with margins (edge validation's world).
+    let grown = world.inflated(0.002);
+    assert!(!grown.is_free(&Config::identity()));
+}

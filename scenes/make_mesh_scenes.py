@@ -178,32 +178,40 @@ def pose(table, p, q=(0.0, 0.0, 0.0, 1.0)):
     return f"[{table}]\nposition = {fmt(p)}\norientation = {fmt(q)}\n"
 
 
-def peg_scene():
-    tilt = about((1, 0, 0), math.radians(40))
-    upright = (0.0, 0.0, 0.0, 1.0)
-    start, goal = ((0.15, 0.1, 0.15), tilt), ((-0.05, -0.1, -0.15), upright)
-    route = [start, ((0.0, 0.0, 0.13), upright), ((0.0, 0.0, -0.13), upright), goal]
+def scene_text(name, description, part, bounds, obstacle, route):
+    """A scene file: one mesh part, one mesh obstacle at the origin, the
+    route's first and last poses as start and goal."""
     text = f'''# Written by scenes/make_mesh_scenes.py: edit the script, not this file.
-name = "peg_in_hole"
-description = "a 54 mm peg through a 66 mm chamfered hole in a 40 mm block (meshes)"
+name = "{name}"
+description = "{description}"
 resolution = 0.005
 
 [part]
-mesh = "parts/peg.obj"
+mesh = "parts/{part}"
 
 [bounds]
-min = [-0.25, -0.25, -0.2]
-max = [0.25, 0.25, 0.2]
+min = {fmt(bounds[0])}
+max = {fmt(bounds[1])}
 
-{pose("start", *start)}
-{pose("goal", *goal)}
+{pose("start", *route[0])}
+{pose("goal", *route[-1])}
 [[obstacles]]
-name = "block with a chamfered hole"
-mesh = "parts/chamfered_hole.obj"
+name = "{obstacle[0]}"
+mesh = "parts/{obstacle[1]}"
 '''
     for p, q in route:
         text += "\n" + pose("[route]", p, q)
     return text
+
+
+def peg_scene():
+    tilt = about((1, 0, 0), math.radians(40))
+    upright = (0.0, 0.0, 0.0, 1.0)
+    route = [((0.15, 0.1, 0.15), tilt), ((0.0, 0.0, 0.13), upright), ((0.0, 0.0, -0.13), upright),
+             ((-0.05, -0.1, -0.15), upright)]
+    return scene_text("peg_in_hole", "a 54 mm peg through a 66 mm chamfered hole in a 40 mm block (meshes)",
+                      "peg.obj", ((-0.25, -0.25, -0.2), (0.25, 0.25, 0.2)),
+                      ("block with a chamfered hole", "chamfered_hole.obj"), route)
 
 
 def ring_scene():
@@ -212,30 +220,9 @@ def ring_scene():
         q = quat_mul(about((0, 0, 1), a), about((1, 0, 0), -math.pi / 2))
         return (R1 * math.cos(a), R1 * math.sin(a), 0.0), q
 
-    start = linked(math.pi)
-    goal = ((0.28, 0.0, 0.0), linked(0.0)[1])
-    route = [linked(math.pi * (12 - k) / 12) for k in range(13)] + [goal]
-    text = f'''# Written by scenes/make_mesh_scenes.py: edit the script, not this file.
-name = "ring_puzzle"
-description = "a ring linked on an open ring, off only through a 28 mm gap (meshes)"
-resolution = 0.005
-
-[part]
-mesh = "parts/ring.obj"
-
-[bounds]
-min = [-0.3, -0.2, -0.15]
-max = [0.32, 0.2, 0.15]
-
-{pose("start", *start)}
-{pose("goal", *goal)}
-[[obstacles]]
-name = "open ring"
-mesh = "parts/open_ring.obj"
-'''
-    for p, q in route:
-        text += "\n" + pose("[route]", p, q)
-    return text
+    route = [linked(math.pi * (12 - k) / 12) for k in range(13)] + [((0.28, 0.0, 0.0), linked(0.0)[1])]
+    return scene_text("ring_puzzle", "a ring linked on an open ring, off only through a 28 mm gap (meshes)",
+                      "ring.obj", ((-0.3, -0.2, -0.15), (0.32, 0.2, 0.15)), ("open ring", "open_ring.obj"), route)
 
 
 def main():

@@ -84,6 +84,25 @@ fn hrrtc(scene: &'static str, alpha: f64, p: Option<Paper>) -> Row {
     }
 }
 
+/// I-RRT-C (α = 0, the whole plane, fixed orientation) with the haptic
+/// operator.
+fn haptic_irrtc(scene: &'static str) -> Row {
+    Row {
+        label: "Haptic I-RRT-C".into(),
+        scene,
+        alpha: 0.0,
+        planner: interactive(
+            0.0,
+            ShooterKind::Irrtc,
+            ShooterParams::default(),
+            EllipseParams::default(),
+        ),
+        operator: Operator::Haptic,
+        keep_first_plane: false,
+        paper: None,
+    }
+}
+
 /// Plain BiRRT, no operator: the α = 1 end of the authority scale.
 fn birrt(scene: &'static str) -> Row {
     Row {
@@ -102,25 +121,7 @@ pub fn rows(table: Table) -> Vec<Row> {
         Table::Meshes => ["peg_in_hole", "ring_puzzle"]
             .into_iter()
             .flat_map(|scene| {
-                [
-                    hrrtc(scene, 0.1, None),
-                    Row {
-                        label: "Haptic I-RRT-C".into(),
-                        scene,
-                        alpha: 0.0,
-                        planner: interactive(
-                            0.0,
-                            ShooterKind::Irrtc,
-                            ShooterParams::default(),
-                            EllipseParams::default(),
-                        ),
-                        operator: Operator::Haptic,
-                        keep_first_plane: false,
-                        paper: None,
-                    },
-                    birrt(scene),
-                ]
-                .map(|mut r| {
+                [hrrtc(scene, 0.1, None), haptic_irrtc(scene), birrt(scene)].map(|mut r| {
                     r.label = format!("{scene}: {}", r.label);
                     r
                 })
@@ -174,18 +175,8 @@ pub fn rows(table: Table) -> Vec<Row> {
                 paper: paper(25.0, 961, 1920),
             },
             Row {
-                label: "Haptic I-RRT-C".into(),
-                scene: "crossing_planes",
-                alpha: 0.0,
-                planner: interactive(
-                    0.0,
-                    ShooterKind::Irrtc,
-                    ShooterParams::default(),
-                    EllipseParams::default(),
-                ),
-                operator: Operator::Haptic,
-                keep_first_plane: false,
                 paper: paper(17.0, 1105, 2202),
+                ..haptic_irrtc("crossing_planes")
             },
         ],
         // Table III: crossing planes, H-RRT-C against α.

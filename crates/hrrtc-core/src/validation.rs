@@ -4,10 +4,10 @@
 //! point of the part travels farther than `ConfigSpace::distance` (translation
 //! plus radius × angle, see `space`), so checking configurations spaced at most
 //! δ apart in that metric means no point of the part moves more than δ between
-//! two checks: an obstacle thicker than 2δ cannot be jumped over. Box
-//! obstacles are moreover grown by δ/2 (see `CollisionWorld::inflated`), which
-//! makes an accepted edge free of the true boxes at every instant, not only at
-//! the checked ones.
+//! two checks. Every obstacle is moreover grown by δ/2 (boxes into larger
+//! boxes, meshes exactly: see `CollisionWorld::inflated`), which makes an
+//! accepted edge free of the true obstacles at every instant, not only at
+//! the checked ones, whatever their thickness.
 
 use std::cell::Cell;
 

@@ -301,3 +301,30 @@ fn an_stl_part_touches_with_its_distinct_corners() {
     assert_eq!(scene.world.part.vertices.len(), 8);
     assert!(scene.world.part.solidity.is_solid());
 }
+
+#[test]
+fn the_mesh_scenes_are_what_their_script_writes() {
+    let out = std::env::temp_dir().join(format!("hrrtc-mesh-scenes-{}", std::process::id()));
+    let status = std::process::Command::new("python3")
+        .arg(scenes_dir().join("make_mesh_scenes.py"))
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .expect("python3 runs");
+    assert!(status.success());
+    for file in [
+        "peg_in_hole.toml",
+        "ring_puzzle.toml",
+        "parts/peg.obj",
+        "parts/chamfered_hole.obj",
+        "parts/ring.obj",
+        "parts/open_ring.obj",
+    ] {
+        let shipped = std::fs::read(scenes_dir().join(file)).unwrap();
+        let written = std::fs::read(out.join(file)).unwrap();
+        assert!(
+            shipped == written,
+            "scenes/{file} differs from what make_mesh_scenes.py writes"
+        );
+    }
+}

@@ -79,8 +79,9 @@ struct Report {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
-        anyhow::bail!("--time-limit must be a positive number of seconds");
+    // A limit past a year is a mistake, and past 10^19 s cannot be a Duration.
+    if !(args.time_limit.is_finite() && args.time_limit > 0.0 && args.time_limit <= 3.2e7) {
+        anyhow::bail!("--time-limit must be a positive number of seconds, at most 3.2e7 (a year)");
     }
     let scene = Arc::new(Scene::load(&args.scene)?);
     let mut settings = PlannerSettings::for_scene(&scene);

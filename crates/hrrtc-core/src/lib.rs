@@ -5,8 +5,10 @@
 //! Reading order, following OMPL's and HPP's concepts:
 //! - [`space`]: the configuration space SE(3) of the rigid part, its metric and
 //!   interpolation; [`rng`]: the seeded random source.
-//! - [`mesh`] and [`scene`]: the part and the obstacles, loaded from files.
-//! - [`collision`]: the validity checker; [`validation`]: edge (local path)
+//! - [`mesh`] and [`scene`]: the part and the obstacles, loaded from files;
+//!   [`solidity`]: which meshes are solids and which only surfaces.
+//! - [`collision`]: the validity checker, on [`obb_tree`], [`mesh_pair`] and
+//!   [`triangle_distance`] between meshes; [`validation`]: edge (local path)
 //!   validation that cannot tunnel; [`distance_field`] and [`point_shell`]:
 //!   the voxmap-pointshell contact query of the haptic arm and operator state;
 //!   [`union_boundary`]: depths inside piles of boxes, for the field.
@@ -30,6 +32,7 @@
 pub mod collision;
 pub mod contact_shooter;
 pub mod distance_field;
+pub mod files;
 pub mod haptic_sampling;
 pub mod mesh;
 pub mod mesh_pair;

@@ -16,6 +16,10 @@ use crate::Real;
 /// exports, far below any feature a part is made with).
 pub const WELD_TOLERANCE: Real = 1.0e-6;
 
+/// The most triangles one mesh may have: two million build their trees in
+/// about a second and half a gigabyte; ten million took 4 GB.
+pub const MAX_TRIANGLES: usize = 2_000_000;
+
 /// Vertices and triangles, indices into `vertices`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
@@ -46,10 +50,13 @@ impl Mesh {
     /// Reads an OBJ or STL file (chosen by extension) and multiplies every
     /// coordinate by `scale`.
     pub fn load(path: &Path, scale: Real) -> Result<Mesh, MeshError> {
-        let bytes = std::fs::read(path).map_err(|cause| MeshError::Io {
-            path: path.to_owned(),
-            cause,
-        })?;
+        let bytes =
+            crate::files::read_regular(path, crate::files::MAX_MESH_BYTES).map_err(|cause| {
+                MeshError::Io {
+                    path: path.to_owned(),
+                    cause,
+                }
+            })?;
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
@@ -243,6 +250,8 @@ fn parse_obj(text: &str, path: &Path) -> Result<Mesh, MeshError> {
                         .map_err(|_| syntax(format!("'{w}' is not a number")))?;
                 }
                 vertices.push(Point3::new(c[0], c[1], c[2]));
+                // Three corners a triangle at most are ever needed.
+                too_many(vertices.len() / 3, path)?;
             }
             Some("f") => {
                 let mut face = Vec::with_capacity(4);
@@ -270,6 +279,7 @@ fn parse_obj(text: &str, path: &Path) -> Result<Mesh, MeshError> {
                 for k in 1..face.len() - 1 {
                     triangles.push([face[0], face[k], face[k + 1]]);
                 }
+                too_many(triangles.len(), path)?;
             }
             _ => {}
         }
@@ -285,6 +295,7 @@ fn parse_stl(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
     if bytes.len() >= 84 {
         let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
         if count.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()) {
+            too_many(count, path)?;
             return Ok(parse_stl_binary(&bytes[84..], count));
         }
     }
@@ -298,6 +309,18 @@ fn parse_stl(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
                   50 bytes per triangle)"
             .into(),
     })
+}
+
+fn too_many(triangles: usize, path: &Path) -> Result<(), MeshError> {
+    if triangles > MAX_TRIANGLES {
+        return Err(MeshError::Invalid {
+            path: path.to_owned(),
+            message: format!(
+                "{triangles} triangles or more, above the {MAX_TRIANGLES} a mesh may have"
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn parse_stl_binary(body: &[u8], count: usize) -> Mesh {
@@ -338,6 +361,7 @@ fn parse_stl_ascii(text: &str, path: &Path) -> Result<Mesh, MeshError> {
             })?;
         }
         vertices.push(Point3::new(c[0], c[1], c[2]));
+        too_many(vertices.len() / 3, path)?;
     }
     if vertices.len() % 3 != 0 {
         return Err(MeshError::Invalid {

@@ -312,8 +312,10 @@ impl FileConfig {
             .max_transport_frame
             .unwrap_or(config.max_transport_frame);
         if let Some(s) = self.stale_after_s {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(format!("stale_after_s must be > 0, got {s}"));
+            if !(s.is_finite() && s > 0.0 && s <= 3600.0) {
+                return Err(format!(
+                    "stale_after_s must be > 0 and at most 3600, got {s}"
+                ));
             }
             config.stale_after = Duration::from_secs_f64(s);
         }

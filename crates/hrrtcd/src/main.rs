@@ -103,8 +103,10 @@ fn main() -> ExitCode {
 fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
     let mut config = DaemonConfig::default();
     if let Some(file) = &args.config {
-        let text = std::fs::read_to_string(file)
+        let bytes = hrrtc_core::files::read_regular(file, hrrtc_core::files::MAX_SCENE_BYTES)
             .with_context(|| format!("cannot read {}", file.display()))?;
+        let text = String::from_utf8(bytes)
+            .with_context(|| format!("{} is not UTF-8 text", file.display()))?;
         let parsed: FileConfig =
             toml::from_str(&text).with_context(|| format!("in {}", file.display()))?;
         config = parsed

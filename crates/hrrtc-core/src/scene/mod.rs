@@ -43,13 +43,23 @@ pub struct Scene {
     pub range: Option<Real>,
 }
 
+/// The most obstacles a scene may have (a million took 2.7 GB to load).
+pub const MAX_OBSTACLES: usize = 10_000;
+
 impl Scene {
     /// Reads and validates a scene file; mesh paths are relative to it.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|cause| SceneError::Io {
+        let io = |cause| SceneError::Io {
             path: path.to_owned(),
             cause,
+        };
+        let bytes = crate::files::read_regular(path, crate::files::MAX_SCENE_BYTES).map_err(io)?;
+        let text = String::from_utf8(bytes).map_err(|_| {
+            io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "not UTF-8 text",
+            ))
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
         let mut scene = Scene::from_toml(&text, base, path)?;
@@ -62,7 +72,7 @@ impl Scene {
     pub fn from_toml(text: &str, base: &Path, label: &Path) -> Result<Scene, SceneError> {
         let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Toml {
             path: label.to_owned(),
-            message: e.to_string().trim_end().to_owned(),
+            message: one_line(text, &e),
         })?;
         Loader { base, label }.scene(file)
     }
@@ -93,6 +103,15 @@ impl Loader<'_> {
         let (part, part_mesh) = self.shape("part", &f.part)?;
         let radius = part_mesh.radius_about_origin();
 
+        if f.obstacles.len() > MAX_OBSTACLES {
+            return Err(self.invalid(
+                "obstacles",
+                format!(
+                    "{} obstacles, more than the {MAX_OBSTACLES} a scene may have",
+                    f.obstacles.len()
+                ),
+            ));
+        }
         let mut obstacles = Vec::with_capacity(f.obstacles.len());
         for (i, o) in f.obstacles.iter().enumerate() {
             let name = o
@@ -230,6 +249,26 @@ impl Loader<'_> {
             Translation3::from(r.position),
             rotation,
         ))
+    }
+}
+
+/// A TOML error on one line, without the offending text (a scene path may
+/// name any file; its content is not repeated back).
+fn one_line(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            // An error at the end of the file belongs to its last line.
+            let mut start = span.start.min(text.len());
+            if start == text.len() && text.ends_with('\n') {
+                start -= 1;
+            }
+            let before = &text[..start];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
     }
 }
 

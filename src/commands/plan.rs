@@ -189,5 +189,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 
 fn write_poses(out: &std::path::Path, poses: &[Pose]) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(poses)?;
-    std::fs::write(out, text + "\n").with_context(|| format!("cannot write {}", out.display()))
+    hrrtc_core::files::write_atomic(out, (text + "\n").as_bytes())
+        .with_context(|| format!("cannot write {}", out.display()))
 }

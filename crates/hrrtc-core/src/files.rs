@@ -1,8 +1,10 @@
-//! Reading the files users name (scenes, meshes): regular files only, no
+//! The files users name. Reading (scenes, meshes): regular files only, no
 //! larger than a cap, read whole before any parsing. A FIFO, a device such
 //! as /dev/zero, a directory or a symlink to one is refused before it is
 //! opened for reading, so a bad path can neither block a program nor fill
-//! its memory.
+//! its memory. Writing (paths, summaries): atomically, so that a reader or
+//! a crash sees the old file or the new one, never half of one, and never
+//! through a symlink planted at the path.
 
 use std::io::Read;
 use std::path::Path;
@@ -45,6 +47,45 @@ pub fn read_regular(path: &Path, max: u64) -> std::io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Writes `bytes` to `path` atomically: into a new file beside it (created
+/// exclusively, so no symlink is followed), synced, then renamed over
+/// `path` (which replaces a symlink there instead of writing through it),
+/// and the directory synced. Missing parent directories are created.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir)?;
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "the path names no file")
+    })?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    let tmp = dir.join(tmp_name);
+    let _ = std::fs::remove_file(&tmp);
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        // The rename itself is durable once the directory is.
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 #[cfg(unix)]
 fn open_nonblocking(path: &Path) -> std::io::Result<std::fs::File> {
     use std::os::unix::fs::OpenOptionsExt;
@@ -83,5 +124,33 @@ mod tests {
             .to_string()
             .contains("101 bytes"));
         assert_eq!(read_regular(&big, 101).unwrap().len(), 101);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn atomic_writes_replace_a_planted_symlink_instead_of_following_it() {
+        let dir = std::env::temp_dir().join(format!("hrrtc-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("precious.txt");
+        std::fs::write(&target, "keep me").unwrap();
+        let out = dir.join("path.json");
+        let _ = std::fs::remove_file(&out);
+        std::os::unix::fs::symlink(&target, &out).unwrap();
+        write_atomic(&out, b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
+        assert!(std::fs::symlink_metadata(&out)
+            .unwrap()
+            .file_type()
+            .is_file());
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "new");
+        // No temporary file is left behind.
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(left.is_empty());
+        write_atomic(&dir.join("sub/dir/file"), b"x").unwrap();
+        assert_eq!(std::fs::read(dir.join("sub/dir/file")).unwrap(), b"x");
     }
 }

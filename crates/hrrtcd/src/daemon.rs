@@ -237,10 +237,27 @@ impl DaemonHandle {
             path_file: None,
         };
         let mut summary = summary;
-        if let (Some(out), Some(path)) = (&self.path_out, self.path()) {
-            write_json(out, &path)?;
-            tracing::info!(file = %out.display(), "path written");
-            summary.path_file = Some(out.clone());
+        match (&self.path_out, self.path()) {
+            (Some(out), Some(path)) => {
+                write_json(out, &path)?;
+                tracing::info!(file = %out.display(), "path written");
+                summary.path_file = Some(out.clone());
+            }
+            (Some(out), None) => {
+                // An earlier run's path beside this run's summary would be
+                // taken for this run's.
+                if std::fs::symlink_metadata(out).is_ok_and(|m| m.is_file()) {
+                    match std::fs::remove_file(out) {
+                        Ok(()) => {
+                            tracing::info!(file = %out.display(), "no path: an earlier path file removed")
+                        }
+                        Err(e) => {
+                            tracing::warn!(file = %out.display(), error = %e, "cannot remove an earlier path file")
+                        }
+                    }
+                }
+            }
+            _ => {}
         }
         if let Some(out) = &self.summary_out {
             write_json(out, &summary)?;
@@ -293,8 +310,5 @@ fn write_json<T: Serialize>(file: &FsPath, value: &T) -> Result<(), DaemonError>
     };
     let text = serde_json::to_string_pretty(value)
         .map_err(|e| err(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
-    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(err)?;
-    }
-    std::fs::write(file, text + "\n").map_err(err)
+    hrrtc_core::files::write_atomic(file, (text + "\n").as_bytes()).map_err(err)
 }

@@ -123,6 +123,10 @@ fn spawn_planning(
 #[test]
 fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
     let (mut child, endpoint, path, summary) = spawn_planning("sigterm", "wall_hole");
+    // A symlink planted at the path's name is replaced, not written through.
+    let precious = path.with_file_name("precious.txt");
+    std::fs::write(&precious, "keep me").unwrap();
+    std::os::unix::fs::symlink(&precious, &path).unwrap();
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &endpoint);
     assert!(wait_until(LONG, || control.status().solved));
@@ -130,11 +134,15 @@ fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
     assert_eq!(exit_code(&mut child), Some(0));
     assert!(json(&path)["waypoints"].as_array().unwrap().len() >= 2);
     assert_eq!(json(&summary)["status"]["solved"], true);
+    assert_eq!(std::fs::read_to_string(&precious).unwrap(), "keep me");
+    assert!(std::fs::symlink_metadata(&path).unwrap().is_file());
 }
 
 #[test]
 fn sigint_before_a_solution_writes_the_summary_and_no_path() {
     let (mut child, endpoint, path, summary) = spawn_planning("sigint", "narrow_tunnels");
+    // An earlier run's path file, which must not outlive this unsolved run.
+    std::fs::write(&path, "{\"waypoints\": []}\n").unwrap();
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &endpoint);
     assert!(wait_until(LONG, || control.status().iterations > 0));

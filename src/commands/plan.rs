@@ -83,6 +83,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !(args.time_limit.is_finite() && args.time_limit > 0.0 && args.time_limit <= 3.2e7) {
         anyhow::bail!("--time-limit must be a positive number of seconds, at most 3.2e7 (a year)");
     }
+    // Shortcuts run after the time limit; each costs up to an edge check.
+    if args.shortcut > 100_000 {
+        anyhow::bail!("--shortcut must be at most 100000 attempts");
+    }
     let scene = Arc::new(Scene::load(&args.scene)?);
     let mut settings = PlannerSettings::for_scene(&scene);
     settings.seed = args.seed;

@@ -103,6 +103,18 @@ fn main() -> Result<()> {
     offline(&args)
 }
 
+/// The servo rate and the run's length, within what a run can mean: a
+/// haptic servo runs at 1 kHz, and 10⁹ Hz would never end.
+fn check_rate_and_duration(args: &Args) -> Result<()> {
+    if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 10_000.0) {
+        bail!("--rate must be a servo rate in Hz, above 0 and at most 10000");
+    }
+    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= 86_400.0) {
+        bail!("--duration must be a number of seconds above 0 and at most 86400 (a day)");
+    }
+    Ok(())
+}
+
 /// The scene's route operator (or the others) and where the arm starts.
 type Setup = (Box<dyn Operator>, hrrtc_core::Config, hrrtc_core::Config);
 
@@ -112,13 +124,7 @@ fn connected(args: &Args, host: &str) -> Result<()> {
     if args.lockstep || args.record.is_some() {
         bail!("--connect runs in real time and records nothing: drop --lockstep and --record");
     }
-    if !(args.rate.is_finite()
-        && args.rate > 0.0
-        && args.duration.is_finite()
-        && args.duration > 0.0)
-    {
-        bail!("--rate and --duration must be positive");
-    }
+    check_rate_and_duration(args)?;
     let (d, f, c) = net::default_ports();
     let mut config = NetConfig::for_ports(
         host,
@@ -189,13 +195,7 @@ fn connected(args: &Args, host: &str) -> Result<()> {
 }
 
 fn offline(args: &Args) -> Result<()> {
-    if !(args.rate.is_finite()
-        && args.rate > 0.0
-        && args.duration.is_finite()
-        && args.duration > 0.0)
-    {
-        bail!("--rate and --duration must be positive");
-    }
+    check_rate_and_duration(args)?;
     let (scene, params) = arm_setup(args)?;
 
     let (operator, start, handle) = operator(args, &scene)?;

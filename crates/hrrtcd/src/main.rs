@@ -136,6 +136,15 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
         }
     }
     config.max_transport_frame = args.max_frame.unwrap_or(config.max_transport_frame);
+    // Below the largest message the daemon would silently drop every one.
+    if !(hrrtc_proto::MAX_FRAME_BYTES..=1 << 30).contains(&config.max_transport_frame) {
+        anyhow::bail!(
+            "--max-frame (max_transport_frame) must be from {} (the largest message) to {} bytes, got {}",
+            hrrtc_proto::MAX_FRAME_BYTES,
+            1 << 30,
+            config.max_transport_frame
+        );
+    }
     config.path_out = config.path_out.or(Some(args.path_out));
     config.summary_out = config.summary_out.or(Some(args.summary_out));
     Ok(config)

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use hrrtc_core::planner::{PlannerBase, Problem};
 use hrrtc_core::scene::Scene;
 use hrrtc_proto::{Path, Status};
 use serde::Serialize;
@@ -52,6 +53,12 @@ impl Daemon {
                     path: path.clone(),
                     source,
                 })?;
+                // The checks `load_scene` makes: a scene the planner refuses
+                // (a start within δ/2 of an obstacle, say) is refused here,
+                // not later by `start`.
+                let settings = config.params.planner(&scene);
+                PlannerBase::new(Problem::of(&scene), &scene.world, settings)
+                    .map_err(|e| DaemonError::Config(format!("scene {}: {e}", path.display())))?;
                 Some(Arc::new(SceneCtx::new(scene)))
             }
             None => None,

@@ -37,3 +37,31 @@ fn out_of_range_numbers_are_refused() {
         assert!(err.contains(expect), "{args:?} {config:?}: {err}");
     }
 }
+
+#[test]
+fn a_scene_the_planner_refuses_is_refused_at_start_not_by_start() {
+    // wall_hole with its start 1.5 mm from the wall: the file loads, but
+    // edge validation keeps δ/2 = 2.5 mm from every obstacle.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = std::env::temp_dir().join(format!("hrrtcd-near-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("parts")).unwrap();
+    std::fs::copy(
+        root.join("scenes/parts/cube.obj"),
+        dir.join("parts/cube.obj"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(root.join("scenes/wall_hole.toml"))
+        .unwrap()
+        .replacen(
+            "position = [-0.35, -0.25, -0.2]",
+            "position = [-0.0765, -0.25, -0.2]",
+            1,
+        );
+    assert!(text.contains("-0.0765"));
+    let scene = dir.join("near.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = hrrtcd(&["--scene", scene.to_str().unwrap(), "--start"], None);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("within δ/2"), "{err}");
+}

@@ -134,19 +134,29 @@ fn connected(args: &Args, host: &str) -> Result<()> {
     config.rate_hz = args.device_rate;
     let control = net::tcp_endpoint(host, args.control_port.unwrap_or(c));
     let client = format!("hrrtc-arm {}", env!("CARGO_PKG_VERSION"));
+    let (scene, params) = arm_setup(args)?;
     match net::hello(&control, &client, Duration::from_secs(2)) {
-        Ok(info) => info!(
-            "{} at {control}, protocol {}, scene {}",
-            info.server,
-            info.protocol,
-            info.scene.as_deref().unwrap_or("(none)")
-        ),
+        Ok(info) => {
+            info!(
+                "{} at {control}, protocol {}, scene {}",
+                info.server,
+                info.protocol,
+                info.scene.as_deref().unwrap_or("(none)")
+            );
+            // The arm renders contact with its own scene: another one on the
+            // daemon's side means feedback and contact from different worlds.
+            if let Some(theirs) = info.scene.as_deref().filter(|s| *s != scene.name) {
+                tracing::warn!(
+                    "the daemon plans in scene '{theirs}' but this arm renders '{}'",
+                    scene.name
+                );
+            }
+        }
         // The daemon may start later: the sockets connect when it does.
         Err(e @ LinkError::NoReply { .. }) => tracing::warn!("{e}; publishing anyway"),
         Err(e) => return Err(e.into()),
     }
 
-    let (scene, params) = arm_setup(args)?;
     let (operator, start, handle) = operator(args, &scene)?;
     let world = Arc::new(ArmWorld::build(&scene)?);
     let arm = VirtualArm::with_handle(world, params.clone(), start, handle)?;

@@ -1,5 +1,6 @@
-//! The arm's numbers are range-checked: a servo rate of 10⁹ Hz would never
-//! end, and is refused at once.
+//! The arm's command line: numbers are range-checked (a servo rate of 10⁹ Hz
+//! would never end, and is refused at once), and an arm started on another
+//! scene than the daemon's is told so.
 
 use std::process::Command;
 
@@ -23,4 +24,37 @@ fn servo_rates_and_durations_no_run_can_mean_are_refused() {
             "{args:?}: {err}"
         );
     }
+}
+
+#[test]
+fn an_arm_on_another_scene_than_the_daemons_is_warned() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let daemon = hrrtcd::Daemon::start(hrrtcd::DaemonConfig {
+        endpoints: hrrtcd::Endpoints::loopback_any_port(),
+        scene: Some(root.join("scenes/free.toml")),
+        ..hrrtcd::DaemonConfig::default()
+    })
+    .expect("the daemon starts");
+    let port = |e: &str| e.rsplit(':').next().unwrap().to_string();
+    let e = daemon.endpoints().clone();
+    // The arm's device port is the daemon's SUB, its feedback port the PUB.
+    let out = Command::new(env!("CARGO_BIN_EXE_hrrtc-arm"))
+        .current_dir(&root)
+        .args(["--scene", "scenes/wall_hole.toml", "--duration", "0.2"])
+        .args(["--connect", "127.0.0.1", "--device-port", &port(&e.device)])
+        .args([
+            "--feedback-port",
+            &port(&e.publish),
+            "--control-port",
+            &port(&e.control),
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("hrrtc-arm runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("the daemon plans in scene 'free' but this arm renders 'wall_hole'"),
+        "{err}"
+    );
 }

@@ -250,17 +250,15 @@ impl DaemonHandle {
                 tracing::info!(file = %out.display(), "path written");
                 summary.path_file = Some(out.clone());
             }
-            (Some(out), None) => {
-                // An earlier run's path beside this run's summary would be
-                // taken for this run's.
-                if std::fs::symlink_metadata(out).is_ok_and(|m| m.is_file()) {
-                    match std::fs::remove_file(out) {
-                        Ok(()) => {
-                            tracing::info!(file = %out.display(), "no path: an earlier path file removed")
-                        }
-                        Err(e) => {
-                            tracing::warn!(file = %out.display(), error = %e, "cannot remove an earlier path file")
-                        }
+            // An earlier run's path beside this run's summary would be taken
+            // for this run's.
+            (Some(out), None) if std::fs::symlink_metadata(out).is_ok_and(|m| m.is_file()) => {
+                match std::fs::remove_file(out) {
+                    Ok(()) => {
+                        tracing::info!(file = %out.display(), "no path: an earlier path file removed")
+                    }
+                    Err(e) => {
+                        tracing::warn!(file = %out.display(), error = %e, "cannot remove an earlier path file")
                     }
                 }
             }

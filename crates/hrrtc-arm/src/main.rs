@@ -197,8 +197,8 @@ fn connected(args: &Args, host: &str) -> Result<()> {
         s.rate_hz, s.sent, s.dropped_queue, s.dropped_send, s.invalid
     );
     println!(
-        "feedback: {} received, {} refused, last mode {:?}; round trip {}",
-        s.feedback, s.feedback_refused, s.mode, r.round_trip
+        "feedback: {} received, {} refused, {} for another device's states (not applied), last mode {:?}; round trip {}",
+        s.feedback, s.feedback_refused, s.feedback_foreign, s.mode, r.round_trip
     );
     summarize(&r.servo.arm, &[], r.servo.operator.finished(), &params);
     Ok(())

@@ -12,7 +12,9 @@
 //!   sends without blocking;
 //! - the feedback thread owns a SUB socket (connected to the daemon's
 //!   publish endpoint, topic `feedback`): it drains to the newest valid
-//!   feedback and writes its guidance wrench into the servo loop's
+//!   feedback that answers a state this arm sent (its `device_seq` and
+//!   `device_t`; feedback for another device's states is counted and
+//!   dropped) and writes its guidance wrench into the servo loop's
 //!   [`GuidanceCell`]. Feedback that stops coming for a while resets the
 //!   guidance to zero: the hand then feels the arm's own forces only.
 //!
@@ -155,6 +157,9 @@ pub struct NetStats {
     /// Valid feedback messages received, and frames refused.
     pub feedback: u64,
     pub feedback_refused: u64,
+    /// Valid feedback that answered no state this arm sent (another device
+    /// on the same daemon): never applied.
+    pub feedback_foreign: u64,
     /// The planner's mode in the newest feedback.
     pub mode: Option<Mode>,
     /// Whether feedback arrived within the feedback timeout.
@@ -183,6 +188,36 @@ struct Counters {
     invalid: AtomicU64,
     feedback: AtomicU64,
     feedback_refused: AtomicU64,
+    feedback_foreign: AtomicU64,
+}
+
+/// The (seq, t) of the states this arm sent lately, for matching feedback
+/// to them: a daemon that also hears another device answers that device's
+/// states too, and its guidance is for a pose this hand is not at.
+#[derive(Default)]
+struct SentStates(Mutex<std::collections::VecDeque<(u64, u64)>>);
+
+/// States remembered: four seconds at 1 kHz, longer than any feedback stays
+/// fresh (`LINK_STALE_AFTER_S`).
+const SENT_REMEMBERED: usize = 4096;
+
+impl SentStates {
+    fn push(&self, seq: u64, t: f64) {
+        let mut q = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if q.len() == SENT_REMEMBERED {
+            q.pop_front();
+        }
+        q.push_back((seq, t.to_bits()));
+    }
+
+    /// Whether `fb` answers one of the remembered states (its seq and its
+    /// echoed time, bit for bit).
+    fn answered_by(&self, fb: &Feedback) -> bool {
+        let q = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        q.iter()
+            .rev()
+            .any(|&(seq, t)| seq == fb.device_seq && t == fb.device_t.to_bits())
+    }
 }
 
 #[derive(Default)]
@@ -286,11 +321,12 @@ impl NetArm {
         let view = Arc::new(Mutex::new(FeedbackView::default()));
         let (tx, rx) = std::sync::mpsc::sync_channel(net.queue.max(1));
 
+        let sent = Arc::new(SentStates::default());
         let publisher = {
-            let (counters, stop) = (counters.clone(), stop.clone());
+            let (counters, stop, sent_states) = (counters.clone(), stop.clone(), sent.clone());
             std::thread::Builder::new()
                 .name("hrrtc-arm-publish".into())
-                .spawn(move || run_publisher(publish, rx, counters, stop))?
+                .spawn(move || run_publisher(publish, rx, counters, stop, sent_states))?
         };
         let sink = NetSink {
             tx,
@@ -309,6 +345,7 @@ impl NetArm {
         };
         let reader = FeedbackReader {
             socket: feedback,
+            sent,
             guidance: servo_loop.guidance(),
             counters: counters.clone(),
             view: view.clone(),
@@ -363,6 +400,7 @@ impl NetArm {
             invalid: get(&c.invalid),
             feedback: get(&c.feedback),
             feedback_refused: get(&c.feedback_refused),
+            feedback_foreign: get(&c.feedback_foreign),
             mode: view.mode,
             feedback_fresh: view
                 .at
@@ -440,6 +478,7 @@ fn run_publisher(
     rx: Receiver<Sample>,
     counters: Arc<Counters>,
     stop: Arc<AtomicBool>,
+    sent: Arc<SentStates>,
 ) {
     let mut log = DropLog::new("device");
     let mut previous: Option<Vector3<Real>> = None;
@@ -461,7 +500,10 @@ fn run_publisher(
             }
         };
         match send_frames(&socket, &frames) {
-            Ok(()) => counters.sent.fetch_add(1, Ordering::Relaxed),
+            Ok(()) => {
+                sent.push(state.seq, state.t);
+                counters.sent.fetch_add(1, Ordering::Relaxed)
+            }
             Err(e) => {
                 log.refused(&format_args!("send failed: {e}"));
                 counters.dropped_send.fetch_add(1, Ordering::Relaxed)
@@ -472,6 +514,7 @@ fn run_publisher(
 
 struct FeedbackReader {
     socket: zmq::Socket,
+    sent: Arc<SentStates>,
     guidance: Arc<GuidanceCell>,
     counters: Arc<Counters>,
     view: Arc<Mutex<FeedbackView>>,
@@ -525,6 +568,15 @@ impl FeedbackReader {
                 }
             };
             match received.stream::<Feedback>() {
+                Ok(fb) if !self.sent.answered_by(&fb) => {
+                    self.counters
+                        .feedback_foreign
+                        .fetch_add(1, Ordering::Relaxed);
+                    log.refused(&format_args!(
+                        "feedback for device state {} that this arm did not send",
+                        fb.device_seq
+                    ));
+                }
                 Ok(fb) => {
                     self.counters.feedback.fetch_add(1, Ordering::Relaxed);
                     newest = Some(fb);

@@ -210,7 +210,10 @@ impl Mesh {
 
     /// The longest edge of the mesh's bounding box (metres).
     pub fn extent(&self) -> Real {
-        let (mut lo, mut hi) = (self.vertices[0].coords, self.vertices[0].coords);
+        let Some(first) = self.vertices.first() else {
+            return 0.0;
+        };
+        let (mut lo, mut hi) = (first.coords, first.coords);
         for v in &self.vertices {
             lo = lo.inf(&v.coords);
             hi = hi.sup(&v.coords);

@@ -212,6 +212,9 @@ pub struct DaemonConfig {
     pub endpoints: Endpoints,
     /// A scene to load before the first request.
     pub scene: Option<PathBuf>,
+    /// The only directory `load_scene` reads scenes from (names relative to
+    /// it); `None`: the directory of `scene`, else `scenes`.
+    pub scene_dir: Option<PathBuf>,
     /// Start planning as soon as the scene is loaded.
     pub start: bool,
     pub params: PlannerParams,
@@ -234,11 +237,25 @@ pub struct DaemonConfig {
 /// The default transport frame limit: 16 times the protocol's.
 pub const DEFAULT_MAX_TRANSPORT_FRAME: usize = 16 * hrrtc_proto::MAX_FRAME_BYTES;
 
+impl DaemonConfig {
+    /// Where `load_scene` reads from (see [`DaemonConfig::scene_dir`]).
+    pub fn scene_dir(&self) -> PathBuf {
+        self.scene_dir.clone().unwrap_or_else(|| {
+            self.scene
+                .as_deref()
+                .and_then(|s| s.parent())
+                .filter(|d| !d.as_os_str().is_empty())
+                .map_or_else(|| PathBuf::from("scenes"), PathBuf::from)
+        })
+    }
+}
+
 impl Default for DaemonConfig {
     fn default() -> Self {
         DaemonConfig {
             endpoints: Endpoints::default(),
             scene: None,
+            scene_dir: None,
             start: false,
             params: PlannerParams::default(),
             guidance: GuidanceParams::default(),
@@ -271,6 +288,7 @@ impl Default for DaemonConfig {
 #[serde(deny_unknown_fields)]
 pub struct FileConfig {
     pub scene: Option<PathBuf>,
+    pub scene_dir: Option<PathBuf>,
     pub start: Option<bool>,
     pub device: Option<String>,
     pub publish: Option<String>,
@@ -303,6 +321,7 @@ impl FileConfig {
         })?;
         config.params = params;
         config.scene = self.scene.or(config.scene);
+        config.scene_dir = self.scene_dir.or(config.scene_dir);
         config.start = self.start.unwrap_or(config.start);
         let e = &mut config.endpoints;
         e.device = self.device.unwrap_or(e.device.clone());

@@ -39,9 +39,45 @@ pub struct Control {
     pub socket: zmq::Socket,
     pub shared: Arc<Shared>,
     pub planner: Sender<Order>,
+    /// `load_scene` reads only below this directory.
+    pub scene_dir: std::path::PathBuf,
 }
 
 impl Control {
+    /// The file `load_scene` names: a path relative to the scene directory
+    /// (`.toml` may be left out), which must stay inside it, symlinks
+    /// resolved. A peer on the control socket may not read the host's files.
+    fn scene_file(&self, name: &str) -> Result<std::path::PathBuf, String> {
+        use std::path::{Component, Path};
+        let refuse = || {
+            format!(
+                "scenes are named relative to the daemon's scene directory {}, without '..'",
+                self.scene_dir.display()
+            )
+        };
+        let relative = Path::new(name);
+        if name.is_empty()
+            || !relative
+                .components()
+                .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+        {
+            return Err(refuse());
+        }
+        let mut file = self.scene_dir.join(relative);
+        if file.extension().is_none() {
+            file.set_extension("toml");
+        }
+        let dir = self
+            .scene_dir
+            .canonicalize()
+            .map_err(|e| format!("scene directory {}: {e}", self.scene_dir.display()))?;
+        let real = file.canonicalize().map_err(|e| e.to_string())?;
+        if !real.starts_with(&dir) {
+            return Err(refuse());
+        }
+        Ok(real)
+    }
+
     pub fn run(self) {
         let mut log = DropLog::new("control");
         while !self.shared.stopping() {
@@ -119,11 +155,14 @@ impl Control {
                     scene: self.shared.scene().map(|c| c.scene.name.clone()),
                 }))
             }
-            Request::LoadScene { path } => match Scene::load(&path) {
-                Ok(scene) => self
-                    .order(Command::LoadScene(Arc::new(SceneCtx::new(scene))))
-                    .map(|()| Response::LoadScene),
-                Err(e) => Err((ErrorCode::SceneError, format!("{path}: {e}"))),
+            Request::LoadScene { path } => match self.scene_file(&path) {
+                Err(why) => Err((ErrorCode::SceneError, format!("{path}: {why}"))),
+                Ok(file) => match Scene::load(&file) {
+                    Ok(scene) => self
+                        .order(Command::LoadScene(Arc::new(SceneCtx::new(scene))))
+                        .map(|()| Response::LoadScene),
+                    Err(e) => Err((ErrorCode::SceneError, format!("{path}: {e}"))),
+                },
             },
             Request::SetParams(p) => {
                 let current = crate::latest::lock(&self.shared.params).clone();

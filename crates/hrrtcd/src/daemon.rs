@@ -153,6 +153,7 @@ impl Daemon {
             socket: control,
             shared: shared.clone(),
             planner: orders_in,
+            scene_dir: config.scene_dir(),
         };
         threads.push(spawn("hrrtcd-control", Box::new(move || control.run()))?);
 

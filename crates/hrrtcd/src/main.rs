@@ -71,6 +71,10 @@ struct RunArgs {
     /// Where to write the run summary (JSON) on exit.
     #[arg(long, default_value = "hrrtcd-summary.json")]
     summary_out: PathBuf,
+    /// The directory `load_scene` reads scenes from [default: the directory
+    /// of --scene, else ./scenes].
+    #[arg(long)]
+    scene_dir: Option<PathBuf>,
     /// Largest frame (bytes) read from a peer; a larger one closes its
     /// connection. Frames above 64 KiB and below this are counted as oversized.
     #[arg(long)]
@@ -124,6 +128,7 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
         })
         .map_err(anyhow::Error::msg)?;
     config.scene = args.scene.or(config.scene);
+    config.scene_dir = args.scene_dir.or(config.scene_dir);
     config.start |= args.start;
     let e = &mut config.endpoints;
     for (flag, slot) in [

@@ -9,13 +9,16 @@ use std::process::Command;
 #[test]
 fn a_python_client_plans_wall_hole_through_the_protocol() {
     let python = common::python();
-    let daemon = common::start(None, false);
+    let mut config = common::config(None, false);
+    config.scene_dir = Some(common::workspace().join("scenes"));
+    let daemon = hrrtcd::Daemon::start(config).unwrap();
     let e = daemon.endpoints().clone();
     let script = common::workspace().join("crates/hrrtcd/tests/python/client.py");
     let out = Command::new(&python)
         .arg(&script)
         .args([&e.device, &e.publish, &e.control])
-        .arg(common::scene("wall_hole"))
+        // A scene name, in the daemon's scene directory.
+        .arg("wall_hole")
         .output()
         .expect("python runs");
     let stdout = String::from_utf8_lossy(&out.stdout);

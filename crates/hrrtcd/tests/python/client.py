@@ -15,7 +15,7 @@ import msgpack
 import zmq
 
 V = 2
-device_ep, publish_ep, control_ep, scene_path = sys.argv[1:5]
+device_ep, publish_ep, control_ep, scene_name = sys.argv[1:5]
 ctx = zmq.Context()
 
 control = ctx.socket(zmq.REQ)
@@ -40,7 +40,7 @@ def request(cmd, **args):
 hello = request("hello", client="python test client")
 assert hello["protocol"] == V, hello
 if hello["scene"] is None:
-    request("load_scene", path=scene_path)
+    request("load_scene", path=scene_name)
 assert request("hello", client="python test client")["scene"] == "wall_hole"
 request("set_params", alpha=0.5, seed=7, shooter="hrrtc", contact=True)
 

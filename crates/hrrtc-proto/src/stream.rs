@@ -207,6 +207,11 @@ pub struct Status {
     pub elapsed_s: f64,
     /// The loaded scene's name, `None` before any `load_scene`.
     pub scene: Option<String>,
+    /// The roadmap reached the daemon's node cap (`hrrtcd --max-nodes`):
+    /// planning is paused until a `reset` or a new scene. Absent from
+    /// older daemons' statuses, which is false.
+    #[serde(default)]
+    pub roadmap_full: bool,
 }
 
 /// The planner's state.

@@ -228,6 +228,10 @@ pub struct DaemonConfig {
     pub stale_after: Duration,
     /// Status messages per second on the PUB socket.
     pub status_rate_hz: f64,
+    /// The most roadmap nodes; reaching it pauses planning, with
+    /// `roadmap_full` in the status. A node with its edges and its place in
+    /// the nearest-neighbour index takes about 340 bytes.
+    pub max_nodes: usize,
     /// Where to write the solution path (JSON) when the daemon stops.
     pub path_out: Option<PathBuf>,
     /// Where to write the run summary (JSON) when the daemon stops.
@@ -236,6 +240,9 @@ pub struct DaemonConfig {
 
 /// The default transport frame limit: 16 times the protocol's.
 pub const DEFAULT_MAX_TRANSPORT_FRAME: usize = 16 * hrrtc_proto::MAX_FRAME_BYTES;
+
+/// The default node cap: about a gigabyte of roadmap.
+pub const DEFAULT_MAX_NODES: usize = 3_000_000;
 
 impl DaemonConfig {
     /// Where `load_scene` reads from (see [`DaemonConfig::scene_dir`]).
@@ -256,6 +263,7 @@ impl Default for DaemonConfig {
             endpoints: Endpoints::default(),
             scene: None,
             scene_dir: None,
+            max_nodes: DEFAULT_MAX_NODES,
             start: false,
             params: PlannerParams::default(),
             guidance: GuidanceParams::default(),
@@ -289,6 +297,7 @@ impl Default for DaemonConfig {
 pub struct FileConfig {
     pub scene: Option<PathBuf>,
     pub scene_dir: Option<PathBuf>,
+    pub max_nodes: Option<usize>,
     pub start: Option<bool>,
     pub device: Option<String>,
     pub publish: Option<String>,
@@ -322,6 +331,7 @@ impl FileConfig {
         config.params = params;
         config.scene = self.scene.or(config.scene);
         config.scene_dir = self.scene_dir.or(config.scene_dir);
+        config.max_nodes = self.max_nodes.unwrap_or(config.max_nodes);
         config.start = self.start.unwrap_or(config.start);
         let e = &mut config.endpoints;
         e.device = self.device.unwrap_or(e.device.clone());

@@ -132,6 +132,7 @@ impl Daemon {
             orders,
             operator: operator_states,
             out,
+            max_nodes: config.max_nodes,
         };
         let (params, start) = (config.params.clone(), config.start);
         threads.push(spawn(

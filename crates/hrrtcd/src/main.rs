@@ -71,6 +71,10 @@ struct RunArgs {
     /// Where to write the run summary (JSON) on exit.
     #[arg(long, default_value = "hrrtcd-summary.json")]
     summary_out: PathBuf,
+    /// The most roadmap nodes (about 340 bytes each); planning pauses there
+    /// [default: 3000000].
+    #[arg(long)]
+    max_nodes: Option<usize>,
     /// The directory `load_scene` reads scenes from [default: the directory
     /// of --scene, else ./scenes].
     #[arg(long)]
@@ -129,6 +133,13 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
         .map_err(anyhow::Error::msg)?;
     config.scene = args.scene.or(config.scene);
     config.scene_dir = args.scene_dir.or(config.scene_dir);
+    config.max_nodes = args.max_nodes.unwrap_or(config.max_nodes);
+    if !(2..=100_000_000).contains(&config.max_nodes) {
+        anyhow::bail!(
+            "--max-nodes (max_nodes) must be from 2 to 100000000, got {}",
+            config.max_nodes
+        );
+    }
     config.start |= args.start;
     let e = &mut config.endpoints;
     for (flag, slot) in [

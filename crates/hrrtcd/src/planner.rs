@@ -52,6 +52,8 @@ pub struct PlannerThread {
     pub orders: Receiver<Order>,
     pub operator: Arc<Latest<Option<OperatorState>>>,
     pub out: Sender<Outgoing>,
+    /// Planning pauses when the roadmap has this many nodes.
+    pub max_nodes: usize,
 }
 
 /// The planner and its bookkeeping since the last start from scratch.
@@ -113,6 +115,14 @@ impl PlannerThread {
                 if let Some(run) = &mut s.run {
                     run.planner.set_operator_state(op);
                 }
+            }
+            if s.state == PlannerState::Running && self.full(&s) {
+                tracing::warn!(
+                    nodes = self.max_nodes,
+                    "the roadmap reached its node cap (--max-nodes): planning paused"
+                );
+                self.pause(&mut s);
+                self.snapshot(&mut s);
             }
             if s.state == PlannerState::Running {
                 if let Some(run) = &mut s.run {
@@ -180,14 +190,7 @@ impl PlannerThread {
             }
             Command::Start => self.start(s),
             Command::Pause => {
-                if s.state == PlannerState::Running {
-                    if let Some(run) = &mut s.run {
-                        if let Some(t) = run.resumed.take() {
-                            run.elapsed += t.elapsed();
-                        }
-                    }
-                    self.set_state(s, PlannerState::Paused);
-                }
+                self.pause(s);
                 Ok(())
             }
             Command::Reset => {
@@ -256,6 +259,17 @@ impl PlannerThread {
         });
     }
 
+    fn pause(&self, s: &mut State) {
+        if s.state == PlannerState::Running {
+            if let Some(run) = &mut s.run {
+                if let Some(t) = run.resumed.take() {
+                    run.elapsed += t.elapsed();
+                }
+            }
+            self.set_state(s, PlannerState::Paused);
+        }
+    }
+
     fn set_state(&self, s: &mut State, state: PlannerState) {
         s.state = state;
         self.shared.set_state(state);
@@ -309,7 +323,15 @@ impl PlannerThread {
     }
 
     /// Publishes the counters for the status.
+    /// Whether the roadmap has reached the node cap.
+    fn full(&self, s: &State) -> bool {
+        s.run
+            .as_ref()
+            .is_some_and(|r| r.planner.base().stats().nodes >= self.max_nodes)
+    }
+
     fn snapshot(&self, s: &mut State) {
+        let full = self.full(s);
         let Some(run) = &mut s.run else { return };
         let base = run.planner.base();
         let stats = base.stats();
@@ -336,6 +358,7 @@ impl PlannerThread {
             collision_checks: stats.collision_checks,
             sources: sources(&counters),
             elapsed_s: elapsed.as_secs_f64(),
+            roadmap_full: full,
             ..Status::default()
         };
     }

@@ -28,6 +28,8 @@ fn out_of_range_numbers_are_refused() {
     for (args, config, expect) in [
         (&["--max-frame", "0"][..], None, "--max-frame"),
         (&["--max-frame", "100"][..], None, "--max-frame"),
+        (&["--max-nodes", "1"][..], None, "--max-nodes"),
+        (&[][..], Some("max_nodes = 0\n"), "max_nodes"),
         (&[][..], Some("stale_after_s = 1e300\n"), "stale_after_s"),
         (&[][..], Some("stale_after_s = -1\n"), "stale_after_s"),
     ] {

@@ -209,6 +209,7 @@ pub fn status() -> Status {
         },
         elapsed_s: 181.07,
         scene: Some("wall_hole".into()),
+        roadmap_full: false,
     }
 }
 

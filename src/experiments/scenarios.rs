@@ -162,17 +162,9 @@ pub fn rows(table: Table) -> Vec<Row> {
             },
             Row {
                 label: "I-RRT-C (6D mouse)".into(),
-                scene: "crossing_planes",
-                alpha: 0.0,
-                planner: interactive(
-                    0.0,
-                    ShooterKind::Irrtc,
-                    ShooterParams::default(),
-                    EllipseParams::default(),
-                ),
                 operator: Operator::Mouse,
-                keep_first_plane: false,
                 paper: paper(25.0, 961, 1920),
+                ..haptic_irrtc("crossing_planes")
             },
             Row {
                 paper: paper(17.0, 1105, 2202),

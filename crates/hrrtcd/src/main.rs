@@ -75,6 +75,11 @@ struct RunArgs {
     /// [default: 3000000].
     #[arg(long)]
     max_nodes: Option<usize>,
+    /// Accept binding an endpoint other hosts can reach. The peers are not
+    /// authenticated yet: anyone who reaches the control socket can reset
+    /// the roadmap, load a scene or stop the daemon.
+    #[arg(long)]
+    insecure: bool,
     /// The directory `load_scene` reads scenes from [default: the directory
     /// of --scene, else ./scenes].
     #[arg(long)]
@@ -83,6 +88,18 @@ struct RunArgs {
     /// connection. Frames above 64 KiB and below this are counted as oversized.
     #[arg(long)]
     max_frame: Option<usize>,
+}
+
+/// Whether a ZeroMQ endpoint accepts connections from other hosts: any TCP
+/// address but loopback (`*`, `0.0.0.0`, an interface or a host name count
+/// as reachable); `ipc://` and `inproc://` do not.
+fn reachable_from_other_hosts(endpoint: &str) -> bool {
+    let Some(rest) = endpoint.strip_prefix("tcp://") else {
+        return false;
+    };
+    let host = rest.rsplit_once(':').map_or(rest, |(h, _)| h);
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    !(host == "localhost" || host == "::1" || host.starts_with("127."))
 }
 
 fn parse_shooter(s: &str) -> Result<Shooter, String> {
@@ -163,6 +180,22 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
     }
     config.path_out = config.path_out.or(Some(args.path_out));
     config.summary_out = config.summary_out.or(Some(args.summary_out));
+    let e = &config.endpoints;
+    let exposed: Vec<&str> = [&e.device, &e.publish, &e.control]
+        .into_iter()
+        .filter(|ep| reachable_from_other_hosts(ep))
+        .map(String::as_str)
+        .collect();
+    if !exposed.is_empty() {
+        if !args.insecure {
+            anyhow::bail!(
+                "{} can be reached from other hosts, and hrrtcd does not authenticate its peers yet; \
+                 bind 127.0.0.1, or pass --insecure on a network you trust",
+                exposed.join(", ")
+            );
+        }
+        tracing::warn!(endpoints = %exposed.join(", "), "--insecure: unauthenticated endpoints reachable from other hosts");
+    }
     Ok(config)
 }
 
@@ -203,4 +236,33 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         "stopped"
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::reachable_from_other_hosts as reachable;
+
+    #[test]
+    fn only_loopback_and_local_transports_are_private() {
+        for ep in [
+            "tcp://127.0.0.1:5560",
+            "tcp://127.0.0.1:*",
+            "tcp://localhost:1",
+            "tcp://[::1]:5",
+            "ipc:///tmp/x",
+            "inproc://x",
+        ] {
+            assert!(!reachable(ep), "{ep}");
+        }
+        for ep in [
+            "tcp://0.0.0.0:5560",
+            "tcp://*:5560",
+            "tcp://eth0:5560",
+            "tcp://192.168.1.2:1",
+            "tcp://[::]:5",
+            "tcp://host.example:1",
+        ] {
+            assert!(reachable(ep), "{ep}");
+        }
+    }
 }

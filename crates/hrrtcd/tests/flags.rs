@@ -67,3 +67,23 @@ fn a_scene_the_planner_refuses_is_refused_at_start_not_by_start() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("within δ/2"), "{err}");
 }
+
+#[test]
+fn an_endpoint_other_hosts_reach_needs_insecure() {
+    let out = Command::new(env!("CARGO_BIN_EXE_hrrtcd"))
+        .args([
+            "--device",
+            "tcp://0.0.0.0:*",
+            "--publish",
+            "tcp://127.0.0.1:*",
+        ])
+        .args(["--control", "tcp://127.0.0.1:*"])
+        .output()
+        .expect("hrrtcd runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("tcp://0.0.0.0:*") && err.contains("--insecure"),
+        "{err}"
+    );
+}

@@ -102,18 +102,29 @@ impl Solid {
         let mut bodies = Vec::new();
         if solidity.is_solid() {
             for piece in solidity::components(mesh) {
-                let triangles: Vec<[u32; 3]> = piece.iter().map(|&t| mesh.triangles[t]).collect();
-                let body = TriMesh::with_flags(
-                    mesh.vertices.clone(),
-                    triangles.clone(),
-                    TriMeshFlags::ORIENTED,
-                )
-                .ok()
-                .filter(|t| t.pseudo_normals().is_some());
+                // The piece's own vertices only: an assembly of thousands of
+                // pieces must not copy every vertex once per piece.
+                let mut index = std::collections::HashMap::new();
+                let mut vertices = Vec::new();
+                let triangles: Vec<[u32; 3]> = piece
+                    .iter()
+                    .map(|&t| {
+                        mesh.triangles[t].map(|v| {
+                            *index.entry(v).or_insert_with(|| {
+                                vertices.push(mesh.vertices[v as usize]);
+                                vertices.len() as u32 - 1
+                            })
+                        })
+                    })
+                    .collect();
+                let witness = vertices[0];
+                let body = TriMesh::with_flags(vertices, triangles, TriMeshFlags::ORIENTED)
+                    .ok()
+                    .filter(|t| t.pseudo_normals().is_some());
                 match body {
                     Some(t) => bodies.push(Body {
                         aabb: t.local_aabb(),
-                        witness: mesh.vertices[triangles[0][0] as usize],
+                        witness,
                         shape: SharedShape::new(t),
                     }),
                     None => {

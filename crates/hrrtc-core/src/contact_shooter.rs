@@ -14,10 +14,10 @@
 //! δ/2 + `tolerance` straight below it along −n_c, a face whose normal is
 //! within about 25° of n_c. Being within that distance of any obstacle is
 //! not enough: a part pushed past the face's edge would be "in contact"
-//! because a wall beside it is near. A sample outside the band (the real surface is not
-//! exactly the plane, or another obstacle is near) is pushed along n_c by
-//! bisection, out if it penetrates, in if it floats, until it is in the band;
-//! one that cannot be is rejected, counted by reason.
+//! because a wall beside it is near. A sample outside the band (the real
+//! surface is not exactly the plane, or another obstacle is near) is pushed
+//! along n_c by bisection, out if it penetrates, in if it floats, until it is
+//! in the band; one that cannot be is rejected, counted by reason.
 
 use parry3d::bounding_volume::Aabb;
 use parry3d::query::Ray;
@@ -217,6 +217,34 @@ impl ContactShooter {
         move |lift| Config::from_parts(Translation3::from(anchor + n * lift), orientation)
     }
 
+    /// Whether some lowest vertex of the part at `q` has a face facing n_c
+    /// within the band straight below it.
+    fn rests_on_face(&self, q: &Config, contact: &Contact) -> bool {
+        let n = contact.normal.into_inner();
+        let reach = self.margin + self.params.tolerance;
+        let height = |v: &Point3<Real>| (q * v - contact.plane_point).dot(&n);
+        let low = self
+            .vertices
+            .iter()
+            .map(height)
+            .fold(Real::INFINITY, Real::min);
+        self.vertices
+            .iter()
+            .filter(|v| height(v) <= low + CONTACT_POINT_BAND)
+            .any(|v| {
+                let from = q * v;
+                let ray = Ray::new(from, -n);
+                let reach_box = Aabb::from_points([from, from - n * reach]);
+                self.world.obstacles_near(&reach_box).any(|i| {
+                    let o = &self.world.obstacles[i];
+                    o.solid
+                        .shape
+                        .cast_ray_and_get_normal(&o.pose, &ray, reach, true)
+                        .is_some_and(|hit| hit.normal.dot(&n).abs() >= FACE_ALIGNMENT)
+                })
+            })
+    }
+
     fn settle(
         &self,
         point: &Point3<Real>,
@@ -275,36 +303,6 @@ impl ContactShooter {
         } else {
             Err(Rejection::Floating)
         }
-    }
-}
-
-impl ContactShooter {
-    /// Whether some lowest vertex of the part at `q` has a face facing n_c
-    /// within the band straight below it.
-    fn rests_on_face(&self, q: &Config, contact: &Contact) -> bool {
-        let n = contact.normal.into_inner();
-        let reach = self.margin + self.params.tolerance;
-        let height = |v: &Point3<Real>| (q * v - contact.plane_point).dot(&n);
-        let low = self
-            .vertices
-            .iter()
-            .map(height)
-            .fold(Real::INFINITY, Real::min);
-        self.vertices
-            .iter()
-            .filter(|v| height(v) <= low + CONTACT_POINT_BAND)
-            .any(|v| {
-                let from = q * v;
-                let ray = Ray::new(from, -n);
-                let reach_box = Aabb::from_points([from, from - n * reach]);
-                self.world.obstacles_near(&reach_box).any(|i| {
-                    let o = &self.world.obstacles[i];
-                    o.solid
-                        .shape
-                        .cast_ray_and_get_normal(&o.pose, &ray, reach, true)
-                        .is_some_and(|hit| hit.normal.dot(&n).abs() >= FACE_ALIGNMENT)
-                })
-            })
     }
 }
 

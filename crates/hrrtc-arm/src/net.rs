@@ -169,6 +169,9 @@ pub struct NetStats {
     pub guidance_torque: [f64; 3],
     /// The device rate actually used (Hz).
     pub rate_hz: f64,
+    /// What the guards of the two sockets let through and cut off (a
+    /// hostile daemon's endless messages or subscription floods).
+    pub connections: hrrtc_proto::Connections,
 }
 
 /// A finished link: the servo loop's report, the counters, and the round
@@ -277,6 +280,7 @@ pub struct NetArm {
     view: Arc<Mutex<FeedbackView>>,
     config: NetConfig,
     rate_hz: f64,
+    guards: Vec<Arc<hrrtc_link::guard::Counters>>,
 }
 
 impl NetArm {
@@ -316,6 +320,10 @@ impl NetArm {
                 &net.feedback,
             ))?;
 
+        let guards = [&publish, &feedback]
+            .iter()
+            .filter_map(|s| s.guard_counters().cloned())
+            .collect();
         let stop = Arc::new(AtomicBool::new(false));
         let counters = Arc::new(Counters::default());
         let view = Arc::new(Mutex::new(FeedbackView::default()));
@@ -380,6 +388,7 @@ impl NetArm {
             view,
             config: net,
             rate_hz,
+            guards,
         })
     }
 
@@ -408,6 +417,7 @@ impl NetArm {
             guidance_force: wire::vec3(&view.guidance.force),
             guidance_torque: wire::vec3(&view.guidance.torque),
             rate_hz: self.rate_hz,
+            connections: hrrtc_link::guard::total(self.guards.iter().map(|c| &**c)),
         }
     }
 
@@ -474,7 +484,7 @@ const TICK: Duration = Duration::from_millis(20);
 const MAX_DRAIN: usize = 1024;
 
 fn run_publisher(
-    socket: zmq::Socket,
+    socket: hrrtc_link::socket::Guarded,
     rx: Receiver<Sample>,
     counters: Arc<Counters>,
     stop: Arc<AtomicBool>,
@@ -513,7 +523,7 @@ fn run_publisher(
 }
 
 struct FeedbackReader {
-    socket: zmq::Socket,
+    socket: hrrtc_link::socket::Guarded,
     sent: Arc<SentStates>,
     guidance: Arc<GuidanceCell>,
     counters: Arc<Counters>,

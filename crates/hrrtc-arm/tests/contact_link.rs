@@ -49,7 +49,7 @@ fn inside(vertices: &[Point3<Real>], q: &Config, e: &Ellipse, tolerance: f64) ->
 
 fn status(control: &mut ControlClient) -> Status {
     match control.request(Command::GetStatus).unwrap() {
-        Response::GetStatus(s) => s,
+        Response::GetStatus(s) => *s,
         other => panic!("get_status answered {other:?}"),
     }
 }

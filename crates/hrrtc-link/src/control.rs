@@ -10,13 +10,13 @@ use hrrtc_proto::{
     decode, encode, Command, ErrorCode, HelloInfo, Reply, Request, Response, PROTOCOL_VERSION,
 };
 
-use crate::socket::{self, SocketOptions};
+use crate::socket::{self, Guarded, SocketOptions};
 use crate::{socket_error, LinkError};
 
 pub struct ControlClient {
     ctx: zmq::Context,
     endpoint: String,
-    socket: zmq::Socket,
+    socket: Guarded,
     timeout: Duration,
     next_id: u64,
 }
@@ -36,7 +36,7 @@ impl ControlClient {
         })
     }
 
-    fn open(ctx: &zmq::Context, endpoint: &str) -> Result<zmq::Socket, LinkError> {
+    fn open(ctx: &zmq::Context, endpoint: &str) -> Result<Guarded, LinkError> {
         socket::connect(ctx, zmq::REQ, endpoint, &SocketOptions::client())
     }
 

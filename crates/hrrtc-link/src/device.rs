@@ -5,11 +5,11 @@
 
 use hrrtc_proto::{encode_stream, DeviceState, Pose};
 
-use crate::socket::{self, SocketOptions};
+use crate::socket::{self, Guarded, SocketOptions};
 use crate::LinkError;
 
 pub struct DevicePublisher {
-    socket: zmq::Socket,
+    socket: Guarded,
     next_seq: u64,
 }
 

@@ -4,22 +4,28 @@
 //!
 //! - [`socket`]: sockets with the defences against hostile peers, bound or
 //!   connected, and whole-message receive with a cap on the frames kept.
+//! - [`guard`]: the ZMTP-reading relay in front of every TCP socket, which
+//!   bounds what one peer can make libzmq hold.
 //! - [`droplog`]: at most one warning a second for refused input.
 //! - [`control`]: a control client (REQ, lazy pirate, ids checked).
 //! - [`device`]: a device publisher (PUB on the device endpoint).
 //! - [`convert`]: the wire's `f64` poses and vectors from and to the core's
 //!   `f32` types, without single-precision noise in what goes out.
 //! - [`logging`]: the programs' log set-up and command-line reading.
-//! - `testing` and `pyenv` (feature `test-util`): waiting for a condition,
-//!   watching the daemon's streams, a Python with the tests' packages.
+//! - `testing`, `attack` and `pyenv` (feature `test-util`): waiting for a
+//!   condition, watching the daemon's streams, raw ZMTP attacks, a Python
+//!   with the tests' packages.
 //!
 //! The planner core stays free of sockets; this crate sits above it and the
 //! wire types, and below the daemon, the arm and the command line.
 
+#[cfg(feature = "test-util")]
+pub mod attack;
 pub mod control;
 pub mod convert;
 pub mod device;
 pub mod droplog;
+pub mod guard;
 pub mod logging;
 #[cfg(feature = "test-util")]
 pub mod pyenv;
@@ -58,6 +64,8 @@ pub enum LinkError {
     },
     #[error("bad reply from {endpoint}: {reason}")]
     BadReply { endpoint: String, reason: String },
+    #[error(transparent)]
+    Guard(#[from] guard::GuardError),
     #[error("not sent: {0}")]
     Encode(#[from] hrrtc_proto::EncodeError),
 }

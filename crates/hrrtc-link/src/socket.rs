@@ -8,11 +8,19 @@
 //! noticed) and bounded queues. Bound sockets also get a handshake timeout
 //! (a half-open connection that never completes ZMTP is closed); connecting
 //! ones reconnect on their own.
+//!
+//! A `tcp://` socket is never exposed to its peers directly: the
+//! [`guard`](crate::guard) sits between them and libzmq and closes any
+//! connection that breaks the limits below (frames and bytes of one message,
+//! subscriptions, connections per socket and per peer).
 
+use std::ops::Deref;
+use std::sync::Arc;
 use std::time::Duration;
 
 use hrrtc_proto::{decode_event, decode_stream, DecodeError, Event, StreamMessage};
 
+use crate::guard::{self, Counters, Dial, Front, Limits, Rules};
 use crate::{socket_error, LinkError};
 
 /// How long a peer has to complete the ZMTP handshake.
@@ -47,6 +55,71 @@ impl SocketOptions {
     }
 }
 
+/// The most frames in one message a peer may send: the protocol's messages
+/// have two (a stream's topic and payload, a REQ's delimiter and request).
+pub const MAX_PARTS: usize = 16;
+/// The largest handshake or heartbeat command (READY carries the socket
+/// type and identity; libzmq lets a program add metadata).
+pub const MAX_COMMAND: usize = 16 * 1024;
+/// Subscriptions: the protocol's topics are short words, a subscriber needs
+/// a handful, and libzmq keeps each one for the connection's life.
+pub const MAX_SUBSCRIPTION: usize = 256;
+pub const MAX_SUBSCRIPTIONS: u32 = 256;
+/// Connections one socket keeps open at once, and from one address.
+pub const MAX_CONNECTIONS: usize = 64;
+pub const MAX_PER_PEER: usize = 32;
+
+/// The guard's limits for a socket of `kind` with options `o`.
+fn limits(kind: zmq::SocketType, o: &SocketOptions) -> Limits {
+    Limits {
+        rules: Rules {
+            mechanism: b"NULL",
+            max_message: o.max_message,
+            max_parts: MAX_PARTS,
+            max_command: MAX_COMMAND,
+            // What a PUB reads from its peers are subscriptions.
+            subscriber: matches!(kind, zmq::PUB | zmq::XPUB),
+            max_subscription: MAX_SUBSCRIPTION,
+            max_subscriptions: MAX_SUBSCRIPTIONS,
+        },
+        max_connections: MAX_CONNECTIONS,
+        max_per_peer: MAX_PER_PEER,
+        handshake: HANDSHAKE_TIMEOUT,
+    }
+}
+
+/// The guard a socket has, kept alive as long as the socket.
+enum Guard {
+    None,
+    Front(Front),
+    Dial(Dial),
+}
+
+/// A libzmq socket and, for `tcp://`, the guard in front of it. It derefs to
+/// the socket; dropping it closes the socket, then the guard.
+pub struct Guarded {
+    socket: zmq::Socket,
+    guard: Guard,
+}
+
+impl Guarded {
+    /// What the guard let in and turned away (`None` without a guard).
+    pub fn guard_counters(&self) -> Option<&Arc<Counters>> {
+        match &self.guard {
+            Guard::None => None,
+            Guard::Front(f) => Some(f.counters()),
+            Guard::Dial(d) => Some(d.counters()),
+        }
+    }
+}
+
+impl Deref for Guarded {
+    type Target = zmq::Socket;
+    fn deref(&self) -> &zmq::Socket {
+        &self.socket
+    }
+}
+
 pub fn millis(d: Duration) -> i32 {
     i32::try_from(d.as_millis()).unwrap_or(i32::MAX)
 }
@@ -65,41 +138,72 @@ fn configure(s: &zmq::Socket, o: &SocketOptions) -> Result<(), zmq::Error> {
 }
 
 /// A socket of `kind` bound to `endpoint`, and the endpoint it actually
-/// bound (a `*` port resolved).
+/// bound (a `*` port resolved). A `tcp://` endpoint is the guard's: libzmq
+/// binds a private `ipc://` endpoint behind it.
 pub fn bind(
     ctx: &zmq::Context,
     kind: zmq::SocketType,
     endpoint: &str,
     o: &SocketOptions,
-) -> Result<(zmq::Socket, String), LinkError> {
+) -> Result<(Guarded, String), LinkError> {
     let err = socket_error("cannot bind", endpoint);
     let s = ctx.socket(kind).map_err(&err)?;
     configure(&s, o).map_err(&err)?;
     s.set_handshake_ivl(millis(HANDSHAKE_TIMEOUT))
         .map_err(&err)?;
+    if endpoint.starts_with("tcp://") {
+        let (inner, dir) = Front::inner()?;
+        s.bind(&inner).map_err(&err)?;
+        let front = Front::start(endpoint, dir, limits(kind, o))?;
+        let bound = front.endpoint().to_string();
+        return Ok((
+            Guarded {
+                socket: s,
+                guard: Guard::Front(front),
+            },
+            bound,
+        ));
+    }
     s.bind(endpoint).map_err(&err)?;
     let bound = match s.get_last_endpoint() {
         Ok(Ok(e)) => e,
         _ => endpoint.to_string(),
     };
-    Ok((s, bound))
+    Ok((
+        Guarded {
+            socket: s,
+            guard: Guard::None,
+        },
+        bound,
+    ))
 }
 
-/// A socket of `kind` connected to `endpoint`.
+/// A socket of `kind` connected to `endpoint`; to a `tcp://` endpoint
+/// through the guard.
 pub fn connect(
     ctx: &zmq::Context,
     kind: zmq::SocketType,
     endpoint: &str,
     o: &SocketOptions,
-) -> Result<zmq::Socket, LinkError> {
+) -> Result<Guarded, LinkError> {
     let err = socket_error("cannot connect to", endpoint);
     let s = ctx.socket(kind).map_err(&err)?;
     configure(&s, o).map_err(&err)?;
     s.set_reconnect_ivl(millis(RECONNECT_INTERVAL))
         .map_err(&err)?;
-    s.connect(endpoint).map_err(&err)?;
-    Ok(s)
+    let guard = if endpoint.starts_with("tcp://") {
+        let dial = Dial::start(endpoint, limits(kind, o))?;
+        s.connect(dial.endpoint()).map_err(&err)?;
+        Guard::Dial(dial)
+    } else {
+        s.connect(endpoint).map_err(&err)?;
+        Guard::None
+    };
+    Ok(Guarded { socket: s, guard })
 }
+
+#[doc(hidden)]
+pub use guard::GuardError;
 
 /// Waits up to `timeout` for a message to read; false on timeout or error
 /// (an interrupted wait is retried by the caller's loop).

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use hrrtc_proto::{Event, Status, Topic};
 
-use crate::socket::{self, SocketOptions};
+use crate::socket::{self, Guarded, SocketOptions};
 
 /// Polls `condition` every millisecond until it holds or `timeout` passes;
 /// whether it held.
@@ -25,7 +25,7 @@ pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> boo
 
 /// A SUB socket on the daemon's publish endpoint.
 pub struct Watcher {
-    socket: zmq::Socket,
+    socket: Guarded,
 }
 
 impl Watcher {

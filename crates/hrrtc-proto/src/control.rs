@@ -313,7 +313,8 @@ pub enum Response {
     Start,
     Pause,
     Reset,
-    GetStatus(Status),
+    /// Boxed: a status is several times larger than any other answer.
+    GetStatus(Box<Status>),
     GetPath(Path),
     Shutdown,
 }

@@ -43,8 +43,8 @@ pub use control::{
 };
 pub use geometry::{Pose, Quat, Vec3};
 pub use stream::{
-    decode_event, seq_gap, Contact, ContactPlane, DeviceState, Dropped, Ellipse, Event, Feedback,
-    Link, Mode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status,
+    decode_event, seq_gap, Connections, Contact, ContactPlane, DeviceState, Dropped, Ellipse,
+    Event, Feedback, Link, Mode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status,
 };
 pub use topic::Topic;
 pub use validate::{Invalid, Problem};

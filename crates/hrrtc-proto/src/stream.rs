@@ -212,6 +212,51 @@ pub struct Status {
     /// older daemons' statuses, which is false.
     #[serde(default)]
     pub roadmap_full: bool,
+    /// TCP connections to the daemon's three sockets since it started: let
+    /// in, turned away and closed by the guard (PROTOCOL.md section 11).
+    /// Absent from older daemons' statuses.
+    #[serde(default)]
+    pub connections: Connections,
+}
+
+/// What the guard in front of the daemon's sockets let in and refused,
+/// summed over the sockets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Connections {
+    /// Connections let in.
+    pub accepted: u64,
+    /// Turned away: a socket or one address at its connection cap.
+    pub refused: u64,
+    /// Closed while still in the handshake, to make room for a newcomer.
+    pub evicted: u64,
+    /// Closed for not finishing the handshake in time.
+    pub handshake_timeouts: u64,
+    /// Closed for a greeting that is not ZMTP 3 with the NULL mechanism.
+    pub greeting: u64,
+    /// Closed for a frame with unknown flags, or a command inside a message.
+    pub flags: u64,
+    /// Closed for a frame or a message over the maximum message size.
+    pub message_bytes: u64,
+    /// Closed for a message of more than 16 frames.
+    pub message_parts: u64,
+    /// Closed for a command over 16 KiB, or a handshake out of order.
+    pub command: u64,
+    /// Closed for a subscription over 256 bytes, or more than 256 of them.
+    pub subscriptions: u64,
+}
+
+impl Connections {
+    /// Connections closed for breaking a limit.
+    pub fn cut(&self) -> u64 {
+        self.handshake_timeouts
+            + self.greeting
+            + self.flags
+            + self.message_bytes
+            + self.message_parts
+            + self.command
+            + self.subscriptions
+    }
 }
 
 /// The planner's state.

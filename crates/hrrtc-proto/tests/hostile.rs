@@ -801,7 +801,7 @@ fn the_encoder_refuses_what_the_decoder_would() {
     let mut st = status();
     st.alpha = 1.5;
     assert!(
-        matches!(encode(&Reply::ok(1, Response::GetStatus(st))), Err(EncodeError::Invalid { source, .. }) if source.field == "result.alpha")
+        matches!(encode(&Reply::ok(1, Response::GetStatus(Box::new(st)))), Err(EncodeError::Invalid { source, .. }) if source.field == "result.alpha")
     );
 }
 
@@ -830,7 +830,7 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
             .unwrap()
             .len(),
         encode(&path).unwrap().len(),
-        encode(&Reply::ok(u64::MAX, Response::GetStatus(st)))
+        encode(&Reply::ok(u64::MAX, Response::GetStatus(Box::new(st))))
             .unwrap()
             .len(),
         encode(&Reply::error(

@@ -125,7 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     std::thread::sleep(Duration::from_millis(200));
     measuring.store(false, Ordering::Release);
     let status = match control.request(Command::GetStatus)? {
-        Response::GetStatus(s) => s,
+        Response::GetStatus(s) => *s,
         _ => bail!("get_status answered with something else"),
     };
     done.store(true, Ordering::Release);

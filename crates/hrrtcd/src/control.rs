@@ -36,7 +36,7 @@ const PLANNER_TIMEOUT: Duration = Duration::from_secs(10);
 pub const SERVER: &str = concat!("hrrtcd ", env!("CARGO_PKG_VERSION"));
 
 pub struct Control {
-    pub socket: zmq::Socket,
+    pub socket: hrrtc_link::socket::Guarded,
     pub shared: Arc<Shared>,
     pub planner: Sender<Order>,
     /// `load_scene` reads only below this directory.
@@ -183,7 +183,7 @@ impl Control {
             Request::Start => self.order(Command::Start).map(|()| Response::Start),
             Request::Pause => self.order(Command::Pause).map(|()| Response::Pause),
             Request::Reset => self.order(Command::Reset).map(|()| Response::Reset),
-            Request::GetStatus => Ok(Response::GetStatus(self.shared.status())),
+            Request::GetStatus => Ok(Response::GetStatus(Box::new(self.shared.status()))),
             Request::GetPath => match self.shared.solution() {
                 Some(s) => Ok(Response::GetPath(s.path.clone())),
                 None => Err((

@@ -85,6 +85,10 @@ impl Daemon {
             socket::bind(&ctx, zmq::PUB, &e.publish, &options(PUBLISH_QUEUE))?;
         let (control, control_at) =
             socket::bind(&ctx, zmq::ROUTER, &e.control, &options(CONTROL_QUEUE))?;
+        *crate::latest::lock(&shared.guards) = [&device, &publish, &control]
+            .iter()
+            .filter_map(|s| s.guard_counters().cloned())
+            .collect();
         let endpoints = Endpoints {
             device: device_at,
             publish: publish_at,

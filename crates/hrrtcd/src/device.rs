@@ -28,7 +28,7 @@ const TICK: Duration = Duration::from_millis(20);
 /// flood still lets states through.
 const MAX_DRAIN: usize = 4096;
 
-pub fn run(socket: zmq::Socket, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) {
+pub fn run(socket: hrrtc_link::socket::Guarded, shared: Arc<Shared>, out: Arc<Latest<Arrival>>) {
     let mut log = DropLog::new("device");
     let mut previous_seq = None;
     while !shared.stopping() {

@@ -41,7 +41,7 @@ pub struct PublishCounters {
 }
 
 pub struct Publisher {
-    pub socket: zmq::Socket,
+    pub socket: hrrtc_link::socket::Guarded,
     pub shared: Arc<Shared>,
     pub input: Receiver<Outgoing>,
     pub status_every: Duration,

@@ -75,6 +75,9 @@ pub struct Shared {
     /// for (a publisher that fell behind).
     pub feedback_sent: AtomicU64,
     pub feedback_dropped: AtomicU64,
+    /// The guards' counters of the three sockets (none for `ipc://` or
+    /// `inproc://` endpoints), set once the sockets are bound.
+    pub guards: Mutex<Vec<Arc<hrrtc_link::guard::Counters>>>,
 }
 
 impl Shared {
@@ -94,6 +97,7 @@ impl Shared {
             solution: RwLock::new(None),
             feedback_sent: AtomicU64::new(0),
             feedback_dropped: AtomicU64::new(0),
+            guards: Mutex::default(),
         }
     }
 
@@ -193,6 +197,7 @@ impl Shared {
             device_states: device.device_states,
             dropped: device.dropped,
             scene: self.scene().map(|c| c.scene.name.clone()),
+            connections: hrrtc_link::guard::total(lock(&self.guards).iter().map(|c| &**c)),
             ..snap
         }
     }

@@ -210,6 +210,18 @@ pub fn status() -> Status {
         elapsed_s: 181.07,
         scene: Some("wall_hole".into()),
         roadmap_full: false,
+        connections: Connections {
+            accepted: 14,
+            refused: 0,
+            evicted: 2,
+            handshake_timeouts: 1,
+            greeting: 3,
+            flags: 0,
+            message_bytes: 1,
+            message_parts: 1,
+            command: 0,
+            subscriptions: 0,
+        },
     }
 }
 
@@ -382,7 +394,7 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
         ),
         (
             "reply_get_status",
-            Box::new(Reply::ok(8, Response::GetStatus(status()))),
+            Box::new(Reply::ok(8, Response::GetStatus(Box::new(status())))),
         ),
         (
             "reply_get_path",

@@ -105,7 +105,7 @@ impl Control {
 
     pub fn status(&mut self) -> Status {
         match self.ok(Command::GetStatus) {
-            Response::GetStatus(s) => s,
+            Response::GetStatus(s) => *s,
             other => panic!("get_status answered {other:?}"),
         }
     }

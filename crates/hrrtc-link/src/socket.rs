@@ -41,6 +41,9 @@ pub struct SocketOptions {
     /// Queue only on live connections (a PUB that should not pile up states
     /// for a peer that is not there).
     pub immediate: bool,
+    /// TCP connections a bound socket keeps at once; more are refused (the
+    /// daemon's device socket takes one device).
+    pub max_connections: usize,
 }
 
 impl SocketOptions {
@@ -51,6 +54,7 @@ impl SocketOptions {
             max_message: 2 * hrrtc_proto::MAX_FRAME_BYTES,
             queue: 100,
             immediate: false,
+            max_connections: MAX_CONNECTIONS,
         }
     }
 }
@@ -82,7 +86,7 @@ fn limits(kind: zmq::SocketType, o: &SocketOptions) -> Limits {
             max_subscription: MAX_SUBSCRIPTION,
             max_subscriptions: MAX_SUBSCRIPTIONS,
         },
-        max_connections: MAX_CONNECTIONS,
+        max_connections: o.max_connections,
         max_per_peer: MAX_PER_PEER,
         handshake: HANDSHAKE_TIMEOUT,
     }

@@ -232,6 +232,10 @@ pub struct DaemonConfig {
     /// `roadmap_full` in the status. A node with its edges and its place in
     /// the nearest-neighbour index takes about 340 bytes.
     pub max_nodes: usize,
+    /// Devices connected at once over TCP; one by default, so the device
+    /// that connected first owns the link and others are refused until it
+    /// leaves.
+    pub max_devices: usize,
     /// Where to write the solution path (JSON) when the daemon stops.
     pub path_out: Option<PathBuf>,
     /// Where to write the run summary (JSON) when the daemon stops.
@@ -264,6 +268,7 @@ impl Default for DaemonConfig {
             scene: None,
             scene_dir: None,
             max_nodes: DEFAULT_MAX_NODES,
+            max_devices: 1,
             start: false,
             params: PlannerParams::default(),
             guidance: GuidanceParams::default(),
@@ -298,6 +303,7 @@ pub struct FileConfig {
     pub scene: Option<PathBuf>,
     pub scene_dir: Option<PathBuf>,
     pub max_nodes: Option<usize>,
+    pub max_devices: Option<usize>,
     pub start: Option<bool>,
     pub device: Option<String>,
     pub publish: Option<String>,
@@ -332,6 +338,7 @@ impl FileConfig {
         config.scene = self.scene.or(config.scene);
         config.scene_dir = self.scene_dir.or(config.scene_dir);
         config.max_nodes = self.max_nodes.unwrap_or(config.max_nodes);
+        config.max_devices = self.max_devices.unwrap_or(config.max_devices);
         config.start = self.start.unwrap_or(config.start);
         let e = &mut config.endpoints;
         e.device = self.device.unwrap_or(e.device.clone());

@@ -75,8 +75,15 @@ impl Daemon {
             max_message: max,
             queue,
             immediate: false,
+            max_connections: socket::MAX_CONNECTIONS,
         };
-        let (device, device_at) = socket::bind(&ctx, zmq::SUB, &e.device, &options(DEVICE_QUEUE))?;
+        // One device owns the link: while it is connected, others are
+        // refused (and counted), so no intruder's pose is ever guided.
+        let device_options = SocketOptions {
+            max_connections: config.max_devices,
+            ..options(DEVICE_QUEUE)
+        };
+        let (device, device_at) = socket::bind(&ctx, zmq::SUB, &e.device, &device_options)?;
         device
             .set_subscribe(hrrtc_proto::Topic::Device.as_bytes())
             .map_err(hrrtc_link::socket_error("cannot subscribe on", &e.device))

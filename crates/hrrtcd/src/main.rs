@@ -75,6 +75,10 @@ struct RunArgs {
     /// [default: 3000000].
     #[arg(long)]
     max_nodes: Option<usize>,
+    /// Devices connected at once; the first owns the link and later ones
+    /// are refused until it leaves [default: 1].
+    #[arg(long)]
+    max_devices: Option<usize>,
     /// Accept binding an endpoint other hosts can reach. The peers are not
     /// authenticated yet: anyone who reaches the control socket can reset
     /// the roadmap, load a scene or stop the daemon.
@@ -155,6 +159,14 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
         anyhow::bail!(
             "--max-nodes (max_nodes) must be from 2 to 100000000, got {}",
             config.max_nodes
+        );
+    }
+    config.max_devices = args.max_devices.unwrap_or(config.max_devices);
+    if !(1..=hrrtc_link::socket::MAX_CONNECTIONS).contains(&config.max_devices) {
+        anyhow::bail!(
+            "--max-devices (max_devices) must be from 1 to {}, got {}",
+            hrrtc_link::socket::MAX_CONNECTIONS,
+            config.max_devices
         );
     }
     config.start |= args.start;

@@ -66,7 +66,14 @@ fn attack_until_budget(
 
 #[test]
 fn endless_messages_and_subscription_floods_are_cut_off() {
-    let daemon = common::start(Some("narrow_tunnels"), true);
+    // Attacking connections follow each other faster than a closed one's
+    // slot is given back: room for a few on the device socket.
+    common::logs();
+    let daemon = hrrtcd::Daemon::start(hrrtcd::config::DaemonConfig {
+        max_devices: 8,
+        ..common::config(Some("narrow_tunnels"), true)
+    })
+    .expect("daemon starts");
     let e = daemon.endpoints().clone();
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &e.control);

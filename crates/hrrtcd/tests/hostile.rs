@@ -76,7 +76,13 @@ fn iterations_rise(control: &mut Control) -> bool {
 
 #[test]
 fn garbage_on_every_socket_is_counted_and_planning_goes_on() {
-    let daemon = common::start(Some("narrow_tunnels"), true);
+    // Hostile devices (a publisher, raw peers) beside the streaming one.
+    common::logs();
+    let daemon = hrrtcd::Daemon::start(hrrtcd::config::DaemonConfig {
+        max_devices: 8,
+        ..common::config(Some("narrow_tunnels"), true)
+    })
+    .expect("daemon starts");
     let e = daemon.endpoints().clone();
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &e.control);

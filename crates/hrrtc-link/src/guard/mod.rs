@@ -287,6 +287,9 @@ struct Gate {
     limits: Limits,
     counters: Arc<Counters>,
     slots: Arc<Mutex<Slots>>,
+    /// The socket's endpoint, for the log.
+    what: String,
+    log: Mutex<crate::DropLog>,
 }
 
 impl Gate {
@@ -298,6 +301,10 @@ impl Gate {
         if let Some(p) = peer {
             if s.per_peer.get(&p).copied().unwrap_or(0) >= self.limits.max_per_peer {
                 self.counters.refused.fetch_add(1, Ordering::Relaxed);
+                self.log(&format_args!(
+                    "{p} already has {} connections",
+                    self.limits.max_per_peer
+                ));
                 return None;
             }
         }
@@ -313,6 +320,11 @@ impl Gate {
                 }
                 None => {
                     self.counters.refused.fetch_add(1, Ordering::Relaxed);
+                    self.log(&format_args!(
+                        "a connection{} refused: the socket has its {} connections",
+                        peer.map(|p| format!(" from {p}")).unwrap_or_default(),
+                        self.limits.max_connections
+                    ));
                     return None;
                 }
             }
@@ -338,20 +350,30 @@ impl Gate {
         lock(&self.slots).handshaking.push_back((id, peer, task));
     }
 
-    fn ended(&self, ending: Ending, what: &str) {
+    fn ended(&self, ending: Ending) {
         match ending {
             Ending::Closed => {}
             Ending::HandshakeTimeout => {
                 self.counters
                     .handshake_timeouts
                     .fetch_add(1, Ordering::Relaxed);
-                tracing::debug!(at = what, "guard: handshake timed out");
+                self.log(&"a peer did not finish the handshake in time: connection closed");
             }
             Ending::Breach(b) => {
                 self.counters.breach(b).fetch_add(1, Ordering::Relaxed);
-                tracing::warn!(at = what, breach = %b, "guard: peer broke a ZMTP limit, connection closed");
+                self.log(&format_args!(
+                    "a peer broke the {b} limit: connection closed"
+                ));
             }
         }
+    }
+
+    /// At most one line a second per socket (a flood must not flood the log).
+    fn log(&self, reason: &dyn std::fmt::Display) {
+        self.log
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .refused(&format_args!("{}: {reason}", self.what));
     }
 }
 
@@ -452,9 +474,10 @@ impl Front {
             limits,
             counters: counters.clone(),
             slots: Arc::default(),
+            what: public.clone(),
+            log: Mutex::new(crate::DropLog::new("guard")),
         });
         let path = inner.0.socket();
-        let what = public.clone();
         let (closer, mut close, done) = Closer::new();
         let task = rt
             .spawn(async move {
@@ -474,7 +497,6 @@ impl Front {
                             let _ = stream.set_nodelay(true);
                             let gate2 = gate.clone();
                             let path = path.clone();
-                            let what = what.clone();
                             let task = relays.spawn(async move {
                                 let Ok(inside) = UnixStream::connect(&path).await else {
                                     return;
@@ -488,7 +510,7 @@ impl Front {
                                     || slot.handshaken(),
                                 )
                                 .await;
-                                gate2.ended(ending, &what);
+                                gate2.ended(ending);
                                 drop(slot);
                             });
                             gate.register(id, Some(peer.ip()), task);
@@ -560,8 +582,9 @@ impl Dial {
             limits,
             counters: counters.clone(),
             slots: Arc::default(),
+            what: endpoint.to_string(),
+            log: Mutex::new(crate::DropLog::new("guard")),
         });
-        let what = endpoint.to_string();
         let (closer, mut close, done) = Closer::new();
         let task = rt
             .spawn(async move {
@@ -579,7 +602,6 @@ impl Dial {
                             };
                             let gate2 = gate.clone();
                             let host = host.clone();
-                            let what = what.clone();
                             let task = relays.spawn(async move {
                                 let connect = TcpStream::connect((host.as_str(), port));
                                 let outside = match tokio::time::timeout(gate2.limits.handshake, connect).await {
@@ -596,7 +618,7 @@ impl Dial {
                                     || slot.handshaken(),
                                 )
                                 .await;
-                                gate2.ended(ending, &what);
+                                gate2.ended(ending);
                                 drop(slot);
                             });
                             gate.register(id, None, task);

@@ -72,6 +72,11 @@ impl Validator {
         self.checks.get()
     }
 
+    /// Sets the count, for a run put back from a checkpoint.
+    pub fn set_checks(&self, n: u64) {
+        self.checks.set(n);
+    }
+
     pub fn is_free(&self, q: &Config) -> bool {
         self.checks.set(self.checks.get() + 1);
         self.world.is_free(q)

@@ -236,6 +236,11 @@ pub struct DaemonConfig {
     /// that connected first owns the link and others are refused until it
     /// leaves.
     pub max_devices: usize,
+    /// Where the roadmap is checkpointed, and how often; `None`: never.
+    pub checkpoint: Option<PathBuf>,
+    pub checkpoint_every: Duration,
+    /// Continue from the checkpoint, when there is one.
+    pub resume: bool,
     /// Where to write the solution path (JSON) when the daemon stops.
     pub path_out: Option<PathBuf>,
     /// Where to write the run summary (JSON) when the daemon stops.
@@ -244,6 +249,9 @@ pub struct DaemonConfig {
 
 /// The default transport frame limit: 16 times the protocol's.
 pub const DEFAULT_MAX_TRANSPORT_FRAME: usize = 16 * hrrtc_proto::MAX_FRAME_BYTES;
+
+/// How often the roadmap is checkpointed by default.
+pub const DEFAULT_CHECKPOINT_EVERY: Duration = Duration::from_secs(5);
 
 /// The default node cap: about a gigabyte of roadmap.
 pub const DEFAULT_MAX_NODES: usize = 3_000_000;
@@ -269,6 +277,9 @@ impl Default for DaemonConfig {
             scene_dir: None,
             max_nodes: DEFAULT_MAX_NODES,
             max_devices: 1,
+            checkpoint: None,
+            checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+            resume: false,
             start: false,
             params: PlannerParams::default(),
             guidance: GuidanceParams::default(),
@@ -304,6 +315,8 @@ pub struct FileConfig {
     pub scene_dir: Option<PathBuf>,
     pub max_nodes: Option<usize>,
     pub max_devices: Option<usize>,
+    pub checkpoint: Option<PathBuf>,
+    pub checkpoint_every_s: Option<f64>,
     pub start: Option<bool>,
     pub device: Option<String>,
     pub publish: Option<String>,
@@ -320,6 +333,17 @@ pub struct FileConfig {
     pub path_out: Option<PathBuf>,
     pub summary_out: Option<PathBuf>,
     pub guidance: Option<GuidanceParams>,
+}
+
+/// A checkpoint period from seconds: 0.1 s to an hour.
+pub fn checkpoint_every(s: f64) -> Result<Duration, String> {
+    if s.is_finite() && (0.1..=3600.0).contains(&s) {
+        Ok(Duration::from_secs_f64(s))
+    } else {
+        Err(format!(
+            "checkpoint_every_s (--checkpoint-every) must be from 0.1 to 3600 s, got {s}"
+        ))
+    }
 }
 
 impl FileConfig {
@@ -339,6 +363,10 @@ impl FileConfig {
         config.scene_dir = self.scene_dir.or(config.scene_dir);
         config.max_nodes = self.max_nodes.unwrap_or(config.max_nodes);
         config.max_devices = self.max_devices.unwrap_or(config.max_devices);
+        config.checkpoint = self.checkpoint.or(config.checkpoint);
+        if let Some(s) = self.checkpoint_every_s {
+            config.checkpoint_every = checkpoint_every(s)?;
+        }
         config.start = self.start.unwrap_or(config.start);
         let e = &mut config.endpoints;
         e.device = self.device.unwrap_or(e.device.clone());

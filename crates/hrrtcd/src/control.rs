@@ -159,7 +159,7 @@ impl Control {
                 Err(why) => Err((ErrorCode::SceneError, format!("{path}: {why}"))),
                 Ok(file) => match Scene::load(&file) {
                     Ok(scene) => self
-                        .order(Command::LoadScene(Arc::new(SceneCtx::new(scene))))
+                        .order(Command::LoadScene(Arc::new(SceneCtx::new(scene, &file))))
                         .map(|()| Response::LoadScene),
                     Err(e) => Err((ErrorCode::SceneError, format!("{path}: {e}"))),
                 },

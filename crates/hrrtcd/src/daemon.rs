@@ -14,11 +14,12 @@ use hrrtc_core::scene::Scene;
 use hrrtc_proto::{Path, Status};
 use serde::Serialize;
 
+use crate::checkpoint::Checkpoint;
 use crate::config::{DaemonConfig, Endpoints};
 use crate::control::Control;
 use crate::latest::Latest;
 use crate::operator::OperatorThread;
-use crate::planner::PlannerThread;
+use crate::planner::{PlannerThread, Resumed};
 use crate::publisher::{PublishCounters, Publisher};
 use crate::shared::{SceneCtx, Shared};
 use crate::DaemonError;
@@ -47,7 +48,27 @@ impl Daemon {
                 config.status_rate_hz
             )));
         }
-        let scene = match &config.scene {
+        let checkpoint = match (&config.checkpoint, config.resume) {
+            (Some(path), true) => {
+                let c = Checkpoint::load(path)?;
+                if c.is_none() {
+                    tracing::info!(file = %path.display(), "--resume: no checkpoint yet, starting afresh");
+                }
+                c
+            }
+            (None, true) => {
+                return Err(DaemonError::Config(
+                    "--resume needs a checkpoint file (--checkpoint)".into(),
+                ))
+            }
+            _ => None,
+        };
+        // A checkpoint names its scene; --scene, when given, must be it.
+        let scene_path = config
+            .scene
+            .clone()
+            .or_else(|| checkpoint.as_ref().map(|c| c.run.scene_path.clone()));
+        let scene = match &scene_path {
             Some(path) => {
                 let scene = Scene::load(path).map_err(|source| DaemonError::Scene {
                     path: path.clone(),
@@ -59,9 +80,27 @@ impl Daemon {
                 let settings = config.params.planner(&scene);
                 PlannerBase::new(Problem::of(&scene), &scene.world, settings)
                     .map_err(|e| DaemonError::Config(format!("scene {}: {e}", path.display())))?;
-                Some(Arc::new(SceneCtx::new(scene)))
+                Some(Arc::new(SceneCtx::new(scene, path)))
             }
             None => None,
+        };
+        let resumed = match (&checkpoint, &scene) {
+            (Some(c), Some(ctx)) => {
+                let file = config.checkpoint.clone().unwrap_or_default();
+                if ctx.digest != c.run.scene_digest {
+                    return Err(DaemonError::Resume {
+                        path: file,
+                        why: format!(
+                            "it was written on scene {} ({}), and {} is not that file as it was then;                              resume on that scene, or remove the checkpoint",
+                            c.run.scene_name,
+                            c.run.scene_path.display(),
+                            ctx.path.display()
+                        ),
+                    });
+                }
+                Some(Resumed::new(ctx, c).map_err(|why| DaemonError::Resume { path: file, why })?)
+            }
+            _ => None,
         };
         let shared = Arc::new(Shared::new(config.params.clone()));
         if let Some(ctx) = &scene {
@@ -115,6 +154,7 @@ impl Daemon {
         let counters = Arc::new(PublishCounters::default());
 
         let mut threads = Vec::new();
+        let mut checkpoint_thread = None;
         let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
             std::thread::Builder::new()
                 .name(name.into())
@@ -138,18 +178,35 @@ impl Daemon {
             stale_after: config.stale_after,
         };
         threads.push(spawn("hrrtcd-operator", Box::new(move || operator.run()))?);
+        // The checkpoint thread starts with the resumed run as run 0.
+        let checkpointer = match &config.checkpoint {
+            Some(path) => {
+                let (c, thread) = crate::checkpoint::spawn(
+                    path.clone(),
+                    config.checkpoint_every,
+                    checkpoint.map(|c| (0, c)),
+                )
+                .map_err(DaemonError::Thread)?;
+                checkpoint_thread = Some(thread);
+                Some(c)
+            }
+            None => None,
+        };
         let planner = PlannerThread {
             shared: shared.clone(),
             orders,
             operator: operator_states,
             out,
             max_nodes: config.max_nodes,
+            checkpoint: checkpointer,
         };
         let (params, start) = (config.params.clone(), config.start);
         threads.push(spawn(
             "hrrtcd-planner",
-            Box::new(move || planner.run(scene, params, start)),
+            Box::new(move || planner.run(scene, params, start, resumed)),
         )?);
+        // Joined after the planner, whose last checkpoint it writes.
+        threads.extend(checkpoint_thread);
         let publisher = Publisher {
             socket: publish,
             shared: shared.clone(),

@@ -11,7 +11,9 @@
 //!   operator state, never waiting for the network;
 //! - [`publisher`]: the PUB socket (feedback, status, roadmap, path);
 //! - [`control`]: the control socket (REQ/REP semantics), one
-//!   structured reply per request.
+//!   structured reply per request;
+//! - [`checkpoint`]: the roadmap written periodically and atomically, off
+//!   the planner thread, for `--resume`.
 //!
 //! Between them: latest-value slots (`latest`) where only the newest
 //! matters, bounded channels that are offered to without blocking elsewhere,
@@ -22,6 +24,7 @@
 //! Embedding: [`Daemon::start`] with a [`DaemonConfig`] returns a
 //! [`DaemonHandle`] to read the status, stop, and [`DaemonHandle::join`].
 
+pub mod checkpoint;
 pub mod config;
 mod control;
 mod daemon;
@@ -56,6 +59,10 @@ pub enum DaemonError {
     },
     #[error(transparent)]
     Link(#[from] hrrtc_link::LinkError),
+    #[error(transparent)]
+    Checkpoint(#[from] checkpoint::CheckpointError),
+    #[error("cannot resume {}: {why}", path.display())]
+    Resume { path: PathBuf, why: String },
     #[error("cannot start a thread: {0}")]
     Thread(std::io::Error),
     #[error("cannot write {}: {source}", path.display())]

@@ -75,6 +75,19 @@ struct RunArgs {
     /// [default: 3000000].
     #[arg(long)]
     max_nodes: Option<usize>,
+    /// Where the roadmap is checkpointed (atomically), for --resume.
+    #[arg(long, default_value = "hrrtcd-checkpoint.bin")]
+    checkpoint: PathBuf,
+    /// Seconds between checkpoints (0.1 to 3600) [default: 5].
+    #[arg(long)]
+    checkpoint_every: Option<f64>,
+    /// Write no checkpoint.
+    #[arg(long, conflicts_with = "resume")]
+    no_checkpoint: bool,
+    /// Continue from the checkpoint if there is one (its scene, parameters,
+    /// roadmap, counters and path); start as usual if there is none.
+    #[arg(long)]
+    resume: bool,
     /// Devices connected at once; the first owns the link and later ones
     /// are refused until it leaves [default: 1].
     #[arg(long)]
@@ -169,6 +182,16 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
             config.max_devices
         );
     }
+    if let Some(s) = args.checkpoint_every {
+        config.checkpoint_every =
+            hrrtcd::config::checkpoint_every(s).map_err(anyhow::Error::msg)?;
+    }
+    config.checkpoint = if args.no_checkpoint {
+        None
+    } else {
+        config.checkpoint.or(Some(args.checkpoint))
+    };
+    config.resume = args.resume;
     config.start |= args.start;
     let e = &mut config.endpoints;
     for (flag, slot) in [

@@ -20,10 +20,47 @@ use hrrtc_link::convert::{pose_from_config, wide};
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
 use hrrtc_proto::{ErrorCode, Path, PlannerState, SourceCounts, Sources, Status};
 
+use crate::checkpoint::{Checkpoint, Checkpointer, Growth, RunHeader, SavedSolution, Update};
 use crate::config::PlannerParams;
 use crate::latest::{lock, Latest};
 use crate::publisher::Outgoing;
 use crate::shared::{SceneCtx, Shared, Solution};
+
+/// A run put back from a checkpoint: its planner, roadmap restored, and
+/// the rest of the checkpoint (its roadmap left out: the checkpoint thread
+/// keeps that copy).
+pub struct Resumed {
+    pub planner: InteractivePlanner,
+    pub checkpoint: Checkpoint,
+    nodes: usize,
+    edges: usize,
+}
+
+impl Resumed {
+    /// The checkpoint's run on `scene` (which must be the checkpoint's).
+    pub fn new(scene: &SceneCtx, checkpoint: &Checkpoint) -> Result<Resumed, String> {
+        let params = &checkpoint.run.params;
+        params.check()?;
+        let scene = &scene.scene;
+        let mut planner = InteractivePlanner::new(
+            Problem::of(scene),
+            &scene.world,
+            params.planner(scene),
+            params.interactive(),
+        )
+        .map_err(|e| e.to_string())?;
+        planner
+            .base_mut()
+            .restore(&checkpoint.roadmap)
+            .map_err(|e| e.to_string())?;
+        Ok(Resumed {
+            planner,
+            checkpoint: checkpoint.clone_without_roadmap(),
+            nodes: checkpoint.roadmap.nodes.len(),
+            edges: checkpoint.roadmap.edges.len(),
+        })
+    }
+}
 
 /// What the control thread asks of the planner.
 pub enum Command {
@@ -54,6 +91,8 @@ pub struct PlannerThread {
     pub out: Sender<Outgoing>,
     /// Planning pauses when the roadmap has this many nodes.
     pub max_nodes: usize,
+    /// Where the run is handed for checkpoints, if anywhere.
+    pub checkpoint: Option<Checkpointer>,
 }
 
 /// The planner and its bookkeeping since the last start from scratch.
@@ -65,6 +104,11 @@ struct Run {
     resumed: Option<Instant>,
     nodes_sent: usize,
     edges_sent: usize,
+    /// Which run the checkpoint thread is told of, and what it has of it.
+    id: u64,
+    header: RunHeader,
+    checkpointed_nodes: usize,
+    checkpointed_edges: usize,
 }
 
 struct State {
@@ -77,10 +121,22 @@ struct State {
     operator: Option<OperatorState>,
     /// For iterations per second.
     rate_mark: (Instant, u64),
+    /// Runs started so far (the next run's id).
+    runs: u64,
+    /// A reset the checkpoint thread has not yet been told of.
+    clear_pending: bool,
 }
 
 impl PlannerThread {
-    pub fn run(self, scene: Option<Arc<SceneCtx>>, params: PlannerParams, start: bool) {
+    /// Runs until the daemon stops. `resume` is a run on `scene` put back
+    /// from a checkpoint, to continue (the checkpoint thread has it as run 0).
+    pub fn run(
+        self,
+        scene: Option<Arc<SceneCtx>>,
+        params: PlannerParams,
+        start: bool,
+        resume: Option<Resumed>,
+    ) {
         let mut s = State {
             scene,
             params,
@@ -89,13 +145,18 @@ impl PlannerThread {
             operator_seen: 0,
             operator: None,
             rate_mark: (Instant::now(), 0),
+            runs: 0,
+            clear_pending: false,
         };
-        if start {
+        if let Some(resumed) = resume {
+            self.resume(&mut s, resumed);
+        } else if start {
             if let Err((_, why)) = self.start(&mut s) {
                 tracing::error!("cannot start planning: {why}");
             }
         }
         let mut next_report = Instant::now();
+        let mut next_checkpoint = Instant::now();
         while !self.shared.stopping() {
             let order = if s.state == PlannerState::Running {
                 self.orders.try_recv().ok()
@@ -139,8 +200,146 @@ impl PlannerThread {
                 self.send_deltas(&mut s);
                 next_report = Instant::now() + REPORT_EVERY;
             }
+            if let Some(every) = self.checkpoint.as_ref().map(|c| c.every) {
+                if Instant::now() >= next_checkpoint {
+                    self.checkpoint(&mut s);
+                    next_checkpoint = Instant::now() + every;
+                }
+            }
         }
         self.snapshot(&mut s);
+        // The last checkpoint of a clean stop: the thread is told, and the
+        // daemon waits for it to write before exiting.
+        if self.checkpoint.is_some() {
+            if let Some(run) = &mut s.run {
+                if let Some(t) = run.resumed.take() {
+                    run.elapsed += t.elapsed();
+                }
+            }
+            for _ in 0..100 {
+                if self.checkpoint(&mut s) {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    }
+
+    /// Hands the checkpoint thread what the run gained since the last
+    /// hand-over, or tells it the run is gone; whether it took it (if not,
+    /// the next call hands over all of it).
+    fn checkpoint(&self, s: &mut State) -> bool {
+        let Some(ck) = &self.checkpoint else {
+            return true;
+        };
+        let Some(run) = &mut s.run else {
+            if s.clear_pending && ck.offer(Update::Clear) {
+                s.clear_pending = false;
+            }
+            return !s.clear_pending;
+        };
+        let base = run.planner.base();
+        let roadmap = &base.roadmap;
+        let (nodes, edges) = (roadmap.nodes(), roadmap.edges());
+        let elapsed = run.elapsed + run.resumed.map_or(Duration::ZERO, |t| t.elapsed());
+        let mut counters = run.carried;
+        counters += *run.planner.counters();
+        let solution = self.shared.solution().map(|sol| SavedSolution {
+            waypoints: sol
+                .waypoints
+                .iter()
+                .map(hrrtc_core::planner::saved_config)
+                .collect(),
+            length: sol.path.length,
+            time_s: sol.path.time_s,
+        });
+        let update = Update::Grow(Box::new(Growth {
+            run_id: run.id,
+            header: run.header.clone(),
+            first_node: run.checkpointed_nodes,
+            nodes: nodes[run.checkpointed_nodes..]
+                .iter()
+                .map(|n| hrrtc_core::planner::saved_config(&n.config))
+                .collect(),
+            first_edge: run.checkpointed_edges,
+            edges: edges[run.checkpointed_edges..]
+                .iter()
+                .map(|&(a, b)| (a as u32, b as u32))
+                .collect(),
+            iterations: base.iterations,
+            collision_checks: base.validator.checks(),
+            state: s.state,
+            elapsed_s: elapsed.as_secs_f64(),
+            counters,
+            solution,
+        }));
+        let (n, e) = (nodes.len(), edges.len());
+        let taken = ck.offer(update);
+        if taken {
+            run.checkpointed_nodes = n;
+            run.checkpointed_edges = e;
+            s.clear_pending = false;
+        }
+        taken
+    }
+
+    /// Continues a run put back from a checkpoint.
+    fn resume(&self, s: &mut State, resumed: Resumed) {
+        let Resumed {
+            planner,
+            checkpoint: c,
+            nodes,
+            edges,
+        } = resumed;
+        s.params = c.run.params.clone();
+        *lock(&self.shared.params) = c.run.params.clone();
+        let state = match c.state {
+            PlannerState::Solved if !planner.base().solved() => PlannerState::Running,
+            PlannerState::Solved | PlannerState::Paused => c.state,
+            _ => PlannerState::Running,
+        };
+        s.run = Some(Run {
+            planner,
+            carried: c.counters,
+            elapsed: Duration::from_secs_f64(c.elapsed_s),
+            resumed: (state == PlannerState::Running).then(Instant::now),
+            nodes_sent: 0,
+            edges_sent: 0,
+            id: 0,
+            header: c.run.clone(),
+            checkpointed_nodes: nodes,
+            checkpointed_edges: edges,
+        });
+        s.runs = 1;
+        if let (PlannerState::Solved, Some(saved)) = (state, &c.solution) {
+            let waypoints: Vec<hrrtc_core::Config> = saved
+                .waypoints
+                .iter()
+                .filter_map(hrrtc_core::planner::config_of_saved)
+                .collect();
+            let wire = Path {
+                waypoints: waypoints.iter().map(pose_from_config).collect(),
+                length: saved.length,
+                time_s: saved.time_s,
+            };
+            if let Ok(frames) = hrrtc_proto::encode_stream(&wire) {
+                self.offer(Outgoing::Encoded(frames));
+            }
+            self.shared.set_solution(Some(Arc::new(Solution {
+                path: wire,
+                waypoints,
+            })));
+        }
+        s.rate_mark = (Instant::now(), c.roadmap.iterations);
+        tracing::info!(
+            nodes,
+            edges,
+            state = ?state,
+            elapsed_s = c.elapsed_s,
+            "resumed from the checkpoint"
+        );
+        self.set_state(s, state);
+        self.snapshot(s);
     }
 
     fn obey(&self, s: &mut State, command: Command) -> Ack {
@@ -183,6 +382,9 @@ impl PlannerThread {
                     run.planner
                         .set_alpha(p.alpha)
                         .map_err(|e| (ErrorCode::InvalidParam, e.to_string()))?;
+                }
+                if let Some(run) = &mut s.run {
+                    run.header.params = p.clone();
                 }
                 s.params = p.clone();
                 *lock(&self.shared.params) = p;
@@ -235,7 +437,17 @@ impl PlannerThread {
             resumed: Some(Instant::now()),
             nodes_sent: 0,
             edges_sent: 0,
+            id: s.runs,
+            header: RunHeader {
+                scene_name: scene.name.clone(),
+                scene_path: ctx.path.clone(),
+                scene_digest: ctx.digest,
+                params: s.params.clone(),
+            },
+            checkpointed_nodes: 0,
+            checkpointed_edges: 0,
         });
+        s.runs += 1;
         s.rate_mark = (Instant::now(), 0);
         tracing::info!(
             seed = s.params.seed,
@@ -248,6 +460,7 @@ impl PlannerThread {
 
     fn reset(&self, s: &mut State) {
         s.run = None;
+        s.clear_pending = true;
         self.shared.set_solution(None);
         self.set_state(s, PlannerState::Idle);
         *lock(&self.shared.snapshot) = Status::default();
@@ -320,6 +533,8 @@ impl PlannerThread {
         self.snapshot(s);
         self.send_deltas(s);
         self.set_state(s, PlannerState::Solved);
+        // The solution is worth a checkpoint at once.
+        self.checkpoint(s);
     }
 
     /// Publishes the counters for the status.

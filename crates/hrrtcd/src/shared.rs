@@ -4,6 +4,7 @@
 //! that a [`Status`] can be put together at any moment without asking the
 //! planner (which never waits for the network).
 
+use std::path::{Path as FsPath, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Arc, Condvar, Mutex, RwLock};
 use std::time::Instant;
@@ -20,14 +21,22 @@ use crate::latest::lock;
 pub struct SceneCtx {
     pub scene: Arc<Scene>,
     pub detector: ContactDetector,
+    /// The file the scene was read from, and the digest of its bytes, which
+    /// a checkpoint records so that it is resumed on the same scene.
+    pub path: PathBuf,
+    pub digest: u64,
 }
 
 impl SceneCtx {
-    pub fn new(scene: Scene) -> Self {
+    pub fn new(scene: Scene, path: &FsPath) -> Self {
         let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
         SceneCtx {
             scene: Arc::new(scene),
             detector,
+            path: path.to_owned(),
+            // Unreadable now (moved since it was read): no checkpoint can
+            // match it, which is what a resume should see.
+            digest: crate::checkpoint::scene_digest(path).unwrap_or(0),
         }
     }
 

@@ -32,6 +32,24 @@ fn out_of_range_numbers_are_refused() {
         (&[][..], Some("max_nodes = 0\n"), "max_nodes"),
         (&[][..], Some("stale_after_s = 1e300\n"), "stale_after_s"),
         (&[][..], Some("stale_after_s = -1\n"), "stale_after_s"),
+        (&["--checkpoint-every", "0"][..], None, "--checkpoint-every"),
+        (
+            &["--checkpoint-every", "1e300"][..],
+            None,
+            "--checkpoint-every",
+        ),
+        (
+            &[][..],
+            Some("checkpoint_every_s = nan\n"),
+            "checkpoint_every_s",
+        ),
+        (&["--max-devices", "0"][..], None, "--max-devices"),
+        (&["--max-devices", "1000"][..], None, "--max-devices"),
+        (
+            &["--resume", "--no-checkpoint"][..],
+            None,
+            "--no-checkpoint",
+        ),
     ] {
         let out = hrrtcd(args, config);
         let err = String::from_utf8_lossy(&out.stderr);

@@ -55,6 +55,8 @@ fn spawn(args: &[&str]) -> (std::process::Child, String) {
         .args(["--device", "tcp://127.0.0.1:*"])
         .args(["--publish", "tcp://127.0.0.1:*"])
         .args(["--control", "tcp://127.0.0.1:*"])
+        // Checkpoints are tested in resume.rs; none in the working directory.
+        .arg("--no-checkpoint")
         .args(args)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::piped())

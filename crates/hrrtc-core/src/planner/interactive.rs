@@ -54,7 +54,7 @@ impl Default for InteractiveSettings {
 }
 
 /// Samples drawn from one source and what became of them.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct SourceCounter {
     pub drawn: u64,
     /// Added a node to the roadmap.
@@ -62,7 +62,7 @@ pub struct SourceCounter {
     pub rejected: u64,
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct SourceCounters {
     pub random: SourceCounter,
     pub operator: SourceCounter,

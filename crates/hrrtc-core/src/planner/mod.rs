@@ -14,6 +14,7 @@
 mod birrt;
 mod interactive;
 mod rrt;
+mod saved;
 
 use std::time::{Duration, Instant};
 
@@ -23,6 +24,7 @@ pub use interactive::{
     SourceCounters,
 };
 pub use rrt::Rrt;
+pub use saved::{config_of_saved, saved_config, RestoreError, SavedRoadmap, StoredConfig};
 
 use crate::collision::CollisionWorld;
 use crate::path::{self, Path};

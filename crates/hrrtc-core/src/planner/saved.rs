@@ -1,0 +1,224 @@
+//! A roadmap saved and put back: what a checkpoint needs to continue a run
+//! (the daemon's `--resume`), without the indexes that can be rebuilt.
+//!
+//! Nodes and edges are kept in the order they were made. Put back in that
+//! order, each node just before the first edge that needs it, the roadmap
+//! gets the same components, with the same ids, as the run that saved it:
+//! components merge by size, and a node not yet connected is a component of
+//! one that no merge before its first edge can see.
+
+use crate::roadmap::Roadmap;
+use crate::{Config, Real};
+
+use super::PlannerBase;
+
+/// A configuration as stored: position [x, y, z] (m), then the unit
+/// quaternion [x, y, z, w], in the planner's own precision, so it comes back
+/// bit for bit.
+pub type StoredConfig = [Real; 7];
+
+/// A roadmap and the counters that go with it.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SavedRoadmap {
+    /// Every node in order; the first two are the start and the goal.
+    pub nodes: Vec<StoredConfig>,
+    /// Every undirected edge in order.
+    pub edges: Vec<(u32, u32)>,
+    pub iterations: u64,
+    pub collision_checks: u64,
+}
+
+/// Why a saved roadmap cannot be put back.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum RestoreError {
+    #[error("the planner already has a roadmap of its own ({0} nodes)")]
+    NotFresh(usize),
+    #[error("a saved roadmap has the start and the goal first; this one has {0} nodes")]
+    TooFew(usize),
+    #[error("the saved {which} is not this problem's {which}: it was saved on another scene")]
+    OtherProblem { which: &'static str },
+    #[error("saved node {0} is not a configuration (not finite, or not a unit quaternion)")]
+    BadNode(usize),
+    #[error("saved edge {index} ({a}, {b}) does not join two distinct saved nodes")]
+    BadEdge { index: usize, a: u32, b: u32 },
+}
+
+/// A configuration as a checkpoint stores it.
+pub fn saved_config(q: &Config) -> StoredConfig {
+    let t = q.translation.vector;
+    let r = q.rotation.coords;
+    [t.x, t.y, t.z, r.x, r.y, r.z, r.w]
+}
+
+/// The configuration stored as `s`, when it is one (finite, a unit
+/// quaternion within 1e-3).
+pub fn config_of_saved(s: &StoredConfig) -> Option<Config> {
+    use crate::na;
+    if s.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let q = na::Quaternion::new(s[6], s[3], s[4], s[5]);
+    if (q.norm() - 1.0).abs() > 1e-3 {
+        return None;
+    }
+    Some(Config::from_parts(
+        na::Translation3::new(s[0], s[1], s[2]),
+        na::UnitQuaternion::new_unchecked(q),
+    ))
+}
+
+impl SavedRoadmap {
+    pub fn of(base: &PlannerBase) -> SavedRoadmap {
+        let r = &base.roadmap;
+        SavedRoadmap {
+            nodes: r.nodes().iter().map(|n| saved_config(&n.config)).collect(),
+            edges: r
+                .edges()
+                .iter()
+                .map(|&(a, b)| (a as u32, b as u32))
+                .collect(),
+            iterations: base.iterations,
+            collision_checks: base.validator.checks(),
+        }
+    }
+}
+
+impl PlannerBase {
+    /// Puts `saved` back into this base, which must be fresh (only the start
+    /// and the goal) and on the problem `saved` came from. The nodes are
+    /// trusted to be valid (they were checked when the run made them); what
+    /// is checked is that the file describes a roadmap of this problem.
+    pub fn restore(&mut self, saved: &SavedRoadmap) -> Result<(), RestoreError> {
+        let n = self.roadmap.node_count();
+        if n != 2 || !self.roadmap.edges().is_empty() {
+            return Err(RestoreError::NotFresh(n));
+        }
+        if saved.nodes.len() < 2 {
+            return Err(RestoreError::TooFew(saved.nodes.len()));
+        }
+        for (which, i, q) in [
+            ("start", 0, &self.problem.start),
+            ("goal", 1, &self.problem.goal),
+        ] {
+            if saved.nodes[i] != saved_config(q) {
+                return Err(RestoreError::OtherProblem { which });
+            }
+        }
+        let nodes: Vec<Config> = saved
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, s)| config_of_saved(s).ok_or(RestoreError::BadNode(i)))
+            .collect::<Result<_, _>>()?;
+        let count = nodes.len() as u64;
+        for (index, &(a, b)) in saved.edges.iter().enumerate() {
+            if a == b || u64::from(a.max(b)) >= count {
+                return Err(RestoreError::BadEdge { index, a, b });
+            }
+        }
+        // Everything checked: from here on nothing fails halfway.
+        let mut roadmap = Roadmap::new(self.problem.space.clone());
+        let mut added = 0usize;
+        let mut add_up_to = |roadmap: &mut Roadmap, last: usize| {
+            while added <= last {
+                roadmap.add_node(nodes[added]);
+                added += 1;
+            }
+        };
+        add_up_to(&mut roadmap, 1);
+        for &(a, b) in &saved.edges {
+            add_up_to(&mut roadmap, a.max(b) as usize);
+            roadmap.connect(a as usize, b as usize);
+        }
+        add_up_to(&mut roadmap, nodes.len() - 1);
+        self.roadmap = roadmap;
+        self.iterations = saved.iterations;
+        self.validator.set_checks(saved.collision_checks);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::{BiRrt, Planner, PlannerSettings, Problem};
+    use crate::scene::Scene;
+
+    fn scene() -> Scene {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        Scene::load(root.join("scenes/narrow_tunnels.toml")).unwrap()
+    }
+
+    fn birrt(scene: &Scene, seed: u64) -> BiRrt {
+        let settings = PlannerSettings {
+            seed,
+            ..PlannerSettings::for_scene(scene)
+        };
+        BiRrt::new(Problem::of(scene), &scene.world, settings).unwrap()
+    }
+
+    #[test]
+    fn a_restored_roadmap_is_the_saved_one_components_included() {
+        let scene = scene();
+        let mut p = birrt(&scene, 3);
+        for _ in 0..3000 {
+            p.step();
+        }
+        let saved = SavedRoadmap::of(p.base());
+        assert!(saved.nodes.len() > 100, "{} nodes", saved.nodes.len());
+        let mut q = birrt(&scene, 99);
+        q.base_mut().restore(&saved).unwrap();
+        let (a, b) = (&p.base().roadmap, &q.base().roadmap);
+        assert_eq!(SavedRoadmap::of(q.base()), saved);
+        assert_eq!(a.component_count(), b.component_count());
+        for id in 0..a.node_count() {
+            assert_eq!(a.component_of(id), b.component_of(id), "node {id}");
+        }
+        assert_eq!(q.base().stats(), p.base().stats());
+        // The rebuilt nearest-neighbour indexes answer as the originals.
+        let probe = scene.goal;
+        for c in a.component_ids() {
+            assert_eq!(a.nearest_in(c, &probe), b.nearest_in(c, &probe));
+        }
+    }
+
+    #[test]
+    fn a_roadmap_from_another_problem_or_a_broken_one_is_refused() {
+        let scene = scene();
+        let mut p = birrt(&scene, 3);
+        for _ in 0..200 {
+            p.step();
+        }
+        let saved = SavedRoadmap::of(p.base());
+        let fresh = || birrt(&scene, 1);
+
+        let mut moved = saved.clone();
+        moved.nodes[1][0] += 0.01;
+        assert_eq!(
+            fresh().base_mut().restore(&moved),
+            Err(RestoreError::OtherProblem { which: "goal" })
+        );
+        let mut nan = saved.clone();
+        nan.nodes[2][1] = Real::NAN;
+        assert_eq!(
+            fresh().base_mut().restore(&nan),
+            Err(RestoreError::BadNode(2))
+        );
+        let mut edge = saved.clone();
+        edge.edges.push((0, saved.nodes.len() as u32));
+        assert!(matches!(
+            fresh().base_mut().restore(&edge),
+            Err(RestoreError::BadEdge { .. })
+        ));
+        let mut twice = fresh();
+        twice.base_mut().restore(&saved).unwrap();
+        assert!(matches!(
+            twice.base_mut().restore(&saved),
+            Err(RestoreError::NotFresh(_))
+        ));
+        assert_eq!(
+            fresh().base_mut().restore(&SavedRoadmap::default()),
+            Err(RestoreError::TooFew(0))
+        );
+    }
+}

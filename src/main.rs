@@ -34,6 +34,9 @@ enum Command {
     Demo(commands::demo::Args),
     /// Draw the paper's contact-sampling figures (SVG) from the real shooter.
     Figures(commands::figures::Args),
+    /// Write a CURVE key pair (STEM.key, STEM.pub) for hrrtcd, hrrtc-arm or
+    /// a front end; prints the public key.
+    Keygen(commands::keygen::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Figures(args) => commands::figures::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Bench(args) => commands::bench::run(args),
+        Command::Keygen(args) => commands::keygen::run(args),
     };
     match result {
         Ok(code) => code,

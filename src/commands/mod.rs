@@ -4,4 +4,5 @@ pub mod bench;
 pub mod contact_samples;
 pub mod demo;
 pub mod figures;
+pub mod keygen;
 pub mod plan;

@@ -76,6 +76,13 @@ struct Args {
     /// The daemon's control port, for the version handshake [default: 5562].
     #[arg(long, requires = "connect")]
     control_port: Option<u16>,
+    /// The arm's CURVE key pair (`hrrtc keygen`), to authenticate to a
+    /// daemon that has CURVE on; needs --server-key.
+    #[arg(long, requires = "server_key", value_name = "FILE")]
+    curve_secret: Option<PathBuf>,
+    /// The daemon's CURVE public key: 40 Z85 characters or its .pub file.
+    #[arg(long, requires = "curve_secret", value_name = "KEY")]
+    server_key: Option<String>,
     /// Device states per second sent to the daemon (up to the servo rate).
     #[arg(long, default_value_t = hrrtc_proto::DEVICE_RATE_HZ, requires = "connect")]
     device_rate: f64,
@@ -132,10 +139,23 @@ fn connected(args: &Args, host: &str) -> Result<()> {
         args.feedback_port.unwrap_or(f),
     );
     config.rate_hz = args.device_rate;
+    if let (Some(secret), Some(server)) = (&args.curve_secret, &args.server_key) {
+        config.security =
+            hrrtc_link::guard::Security::Client(Arc::new(hrrtc_link::guard::CurveClient {
+                keys: hrrtc_link::keys::load_pair(secret)?,
+                server: hrrtc_link::keys::public_key(server)?,
+            }));
+        info!("CURVE on: the arm authenticates to the daemon");
+    }
     let control = net::tcp_endpoint(host, args.control_port.unwrap_or(c));
     let client = format!("hrrtc-arm {}", env!("CARGO_PKG_VERSION"));
     let (scene, params) = arm_setup(args)?;
-    match net::hello(&control, &client, Duration::from_secs(2)) {
+    match net::hello_with(
+        &control,
+        &client,
+        Duration::from_secs(2),
+        config.security.clone(),
+    ) {
         Ok(info) => {
             info!(
                 "{} at {control}, protocol {}, scene {}",

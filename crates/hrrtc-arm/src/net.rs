@@ -61,6 +61,8 @@ pub struct NetConfig {
     pub queue: usize,
     /// No feedback for this long → no guidance is added.
     pub feedback_timeout: Duration,
+    /// NULL, or CURVE with the arm's keys and the daemon's public key.
+    pub security: hrrtc_link::guard::Security,
 }
 
 impl Default for NetConfig {
@@ -74,6 +76,7 @@ impl Default for NetConfig {
             // states matter more than complete ones.
             queue: 64,
             feedback_timeout: Duration::from_secs_f64(hrrtc_proto::LINK_STALE_AFTER_S),
+            security: hrrtc_link::guard::Security::Null,
         }
     }
 }
@@ -307,12 +310,16 @@ impl NetArm {
         let ctx = zmq::Context::new();
         // Queue only on live connections: a restarted daemon gets fresh
         // states, not what piled up while it was away.
-        let publish_options = SocketOptions {
-            immediate: true,
+        let options = SocketOptions {
+            security: net.security.clone(),
             ..SocketOptions::client()
         };
+        let publish_options = SocketOptions {
+            immediate: true,
+            ..options.clone()
+        };
         let publish = socket::connect(&ctx, zmq::PUB, &net.device, &publish_options)?;
-        let feedback = socket::connect(&ctx, zmq::SUB, &net.feedback, &SocketOptions::client())?;
+        let feedback = socket::connect(&ctx, zmq::SUB, &net.feedback, &options)?;
         feedback
             .set_subscribe(Topic::Feedback.as_bytes())
             .map_err(hrrtc_link::socket_error(
@@ -605,7 +612,7 @@ impl FeedbackReader {
 
 /// Says `hello` on the daemon's control endpoint: checks that it speaks this
 /// protocol version, and returns its name and loaded scene.
-pub use hrrtc_link::control::{hello, request};
+pub use hrrtc_link::control::{hello, hello_with, request};
 
 #[cfg(test)]
 mod tests {

@@ -257,3 +257,50 @@ fn without_a_daemon_the_servo_loop_keeps_its_rate_and_nothing_blocks() {
     assert_eq!(s.feedback, 0);
     assert!(!s.feedback_fresh);
 }
+
+/// The arm with its CURVE keys against a daemon with CURVE on: the link
+/// comes up and feedback flows, encrypted both ways.
+#[test]
+fn the_arm_links_to_a_curve_daemon() {
+    logs();
+    let daemon_keys = hrrtc_link::guard::curve::KeyPair::generate();
+    let arm_keys = hrrtc_link::guard::curve::KeyPair::generate();
+    let daemon = Daemon::start(DaemonConfig {
+        endpoints: Endpoints::loopback_any_port(),
+        scene: Some(scene_file("wall_hole")),
+        start: true,
+        curve: Some(hrrtcd::config::DaemonCurve {
+            keys: daemon_keys.clone(),
+            clients: [arm_keys.public].into_iter().collect(),
+            device: Some(arm_keys.public),
+        }),
+        ..DaemonConfig::default()
+    })
+    .expect("the daemon starts");
+    let e = daemon.endpoints().clone();
+    let scene = Scene::load(scene_file("wall_hole")).unwrap();
+    let config = NetConfig {
+        security: hrrtc_link::guard::Security::Client(Arc::new(hrrtc_link::guard::CurveClient {
+            keys: arm_keys,
+            server: daemon_keys.public,
+        })),
+        ..NetConfig::for_endpoints(&e.device, &e.publish)
+    };
+    let link = NetArm::spawn(
+        arm(&scene),
+        Box::new(StillOperator::default()),
+        ServoConfig::default(),
+        config,
+    )
+    .unwrap();
+    assert!(
+        wait_until(Duration::from_secs(20), || link.stats().feedback > 50),
+        "{:?}",
+        link.stats()
+    );
+    let s = daemon.status();
+    assert_eq!(s.link, Link::Up);
+    assert_eq!(s.connections.authentication, 0);
+    link.stop();
+    daemon.join().unwrap();
+}

@@ -10,12 +10,14 @@ use hrrtc_proto::{
     decode, encode, Command, ErrorCode, HelloInfo, Reply, Request, Response, PROTOCOL_VERSION,
 };
 
+use crate::guard::Security;
 use crate::socket::{self, Guarded, SocketOptions};
 use crate::{socket_error, LinkError};
 
 pub struct ControlClient {
     ctx: zmq::Context,
     endpoint: String,
+    security: Security,
     socket: Guarded,
     timeout: Duration,
     next_id: u64,
@@ -27,17 +29,32 @@ impl ControlClient {
         endpoint: &str,
         timeout: Duration,
     ) -> Result<ControlClient, LinkError> {
+        Self::connect_with(ctx, endpoint, timeout, Security::Null)
+    }
+
+    /// A client that authenticates with `security` (CURVE keys).
+    pub fn connect_with(
+        ctx: &zmq::Context,
+        endpoint: &str,
+        timeout: Duration,
+        security: Security,
+    ) -> Result<ControlClient, LinkError> {
         Ok(ControlClient {
             ctx: ctx.clone(),
             endpoint: endpoint.to_string(),
-            socket: Self::open(ctx, endpoint)?,
+            socket: Self::open(ctx, endpoint, &security)?,
+            security,
             timeout,
             next_id: 1,
         })
     }
 
-    fn open(ctx: &zmq::Context, endpoint: &str) -> Result<Guarded, LinkError> {
-        socket::connect(ctx, zmq::REQ, endpoint, &SocketOptions::client())
+    fn open(ctx: &zmq::Context, endpoint: &str, security: &Security) -> Result<Guarded, LinkError> {
+        let options = SocketOptions {
+            security: security.clone(),
+            ..SocketOptions::client()
+        };
+        socket::connect(ctx, zmq::REQ, endpoint, &options)
     }
 
     pub fn endpoint(&self) -> &str {
@@ -48,7 +65,7 @@ impl ControlClient {
     /// and got no reply cannot send again. Should opening fail, the next
     /// request reports it.
     fn reopen(&mut self) {
-        if let Ok(s) = Self::open(&self.ctx, &self.endpoint) {
+        if let Ok(s) = Self::open(&self.ctx, &self.endpoint, &self.security) {
             self.socket = s;
         }
     }
@@ -139,5 +156,15 @@ pub fn request(endpoint: &str, command: Command, timeout: Duration) -> Result<Re
 
 /// `hello` on a client of its own.
 pub fn hello(endpoint: &str, client: &str, timeout: Duration) -> Result<HelloInfo, LinkError> {
-    ControlClient::connect(&zmq::Context::new(), endpoint, timeout)?.hello(client)
+    hello_with(endpoint, client, timeout, Security::Null)
+}
+
+/// `hello` on a client of its own that authenticates with `security`.
+pub fn hello_with(
+    endpoint: &str,
+    client: &str,
+    timeout: Duration,
+    security: Security,
+) -> Result<HelloInfo, LinkError> {
+    ControlClient::connect_with(&zmq::Context::new(), endpoint, timeout, security)?.hello(client)
 }

@@ -19,8 +19,17 @@ impl DevicePublisher {
             immediate: true,
             ..SocketOptions::client()
         };
+        Self::connect_with(ctx, endpoint, &options)
+    }
+
+    /// A publisher with socket options of the caller's (CURVE keys, say).
+    pub fn connect_with(
+        ctx: &zmq::Context,
+        endpoint: &str,
+        options: &SocketOptions,
+    ) -> Result<DevicePublisher, LinkError> {
         Ok(DevicePublisher {
-            socket: socket::connect(ctx, zmq::PUB, endpoint, &options)?,
+            socket: socket::connect(ctx, zmq::PUB, endpoint, options)?,
             next_seq: 0,
         })
     }

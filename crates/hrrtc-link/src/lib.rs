@@ -6,6 +6,7 @@
 //!   connected, and whole-message receive with a cap on the frames kept.
 //! - [`guard`]: the ZMTP-reading relay in front of every TCP socket, which
 //!   bounds what one peer can make libzmq hold.
+//! - [`keys`]: CURVE key files (`hrrtc keygen`) and allow-lists.
 //! - [`droplog`]: at most one warning a second for refused input.
 //! - [`control`]: a control client (REQ, lazy pirate, ids checked).
 //! - [`device`]: a device publisher (PUB on the device endpoint).
@@ -26,6 +27,7 @@ pub mod convert;
 pub mod device;
 pub mod droplog;
 pub mod guard;
+pub mod keys;
 pub mod logging;
 #[cfg(feature = "test-util")]
 pub mod pyenv;

@@ -20,7 +20,7 @@ use std::time::Duration;
 
 use hrrtc_proto::{decode_event, decode_stream, DecodeError, Event, StreamMessage};
 
-use crate::guard::{self, Counters, Dial, Front, Limits, Rules};
+use crate::guard::{self, Counters, Dial, Front, Limits, Rules, Security};
 use crate::{socket_error, LinkError};
 
 /// How long a peer has to complete the ZMTP handshake.
@@ -32,7 +32,7 @@ pub const HEARTBEAT_TIMEOUT: Duration = Duration::from_secs(3);
 pub const RECONNECT_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The options a socket is made with.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone)]
 pub struct SocketOptions {
     /// The largest message accepted (bytes).
     pub max_message: usize,
@@ -44,6 +44,8 @@ pub struct SocketOptions {
     /// TCP connections a bound socket keeps at once; more are refused (the
     /// daemon's device socket takes one device).
     pub max_connections: usize,
+    /// NULL, or CURVE with this side's keys (`tcp://` endpoints only).
+    pub security: Security,
 }
 
 impl SocketOptions {
@@ -55,6 +57,7 @@ impl SocketOptions {
             queue: 100,
             immediate: false,
             max_connections: MAX_CONNECTIONS,
+            security: Security::Null,
         }
     }
 }
@@ -76,6 +79,7 @@ pub const MAX_PER_PEER: usize = 32;
 /// The guard's limits for a socket of `kind` with options `o`.
 fn limits(kind: zmq::SocketType, o: &SocketOptions) -> Limits {
     Limits {
+        security: o.security.clone(),
         rules: Rules {
             mechanism: b"NULL",
             max_message: o.max_message,

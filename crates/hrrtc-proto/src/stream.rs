@@ -244,6 +244,9 @@ pub struct Connections {
     pub command: u64,
     /// Closed for a subscription over 256 bytes, or more than 256 of them.
     pub subscriptions: u64,
+    /// Closed for failing CURVE authentication: a key not on the daemon's
+    /// list, or boxes that do not open.
+    pub authentication: u64,
 }
 
 impl Connections {
@@ -256,6 +259,7 @@ impl Connections {
             + self.message_parts
             + self.command
             + self.subscriptions
+            + self.authentication
     }
 }
 

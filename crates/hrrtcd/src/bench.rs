@@ -14,7 +14,9 @@ use hrrtc_core::planner::{InteractivePlanner, Planner, Problem};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::stats::quantile;
 use hrrtc_link::convert::pose_from_config;
-use hrrtc_link::{ControlClient, DevicePublisher};
+use hrrtc_link::guard::curve::KeyPair;
+use hrrtc_link::guard::{CurveClient, Security};
+use hrrtc_link::{ControlClient, DevicePublisher, SocketOptions};
 use hrrtc_proto::{decode_stream, Command, Feedback, Response};
 use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams};
 
@@ -33,6 +35,9 @@ pub struct Args {
     alpha: f64,
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// CURVE on every socket (keys made for the run), to measure its cost.
+    #[arg(long)]
+    curve: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -53,21 +58,45 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // that a change in the machine's load shows as a difference).
     let alone_before = alone(&scene, &params, run_for)?;
     // 2. The daemon, with a device at `rate` over loopback.
+    let (server, client) = (KeyPair::generate(), KeyPair::generate());
     let daemon = Daemon::start(DaemonConfig {
         endpoints: Endpoints::loopback_any_port(),
         scene: Some(args.scene.clone()),
         params: params.clone(),
+        curve: args.curve.then(|| hrrtcd::config::DaemonCurve {
+            keys: server.clone(),
+            clients: [client.public].into_iter().collect(),
+            device: None,
+        }),
         ..DaemonConfig::default()
     })?;
     let e = daemon.endpoints().clone();
     let ctx = zmq::Context::new();
-    let mut device = DevicePublisher::connect(&ctx, &e.device)?;
-    let watch = ctx.socket(zmq::SUB)?;
-    watch.set_linger(0)?;
+    let security = if args.curve {
+        Security::Client(Arc::new(CurveClient {
+            keys: client,
+            server: server.public,
+        }))
+    } else {
+        Security::Null
+    };
+    let options = SocketOptions {
+        security: security.clone(),
+        ..SocketOptions::client()
+    };
+    let mut device = DevicePublisher::connect_with(
+        &ctx,
+        &e.device,
+        &SocketOptions {
+            immediate: true,
+            ..options.clone()
+        },
+    )?;
+    let watch = hrrtc_link::socket::connect(&ctx, zmq::SUB, &e.publish, &options)?;
     watch.set_rcvtimeo(100)?;
     watch.set_subscribe(b"feedback")?;
-    watch.connect(&e.publish)?;
-    let mut control = ControlClient::connect(&ctx, &e.control, Duration::from_secs(5))?;
+    let mut control =
+        ControlClient::connect_with(&ctx, &e.control, Duration::from_secs(5), security)?;
 
     let epoch = Instant::now();
     let rtts = Arc::new(Mutex::new(Vec::<f64>::new()));

@@ -232,6 +232,9 @@ pub struct DaemonConfig {
     /// `roadmap_full` in the status. A node with its edges and its place in
     /// the nearest-neighbour index takes about 340 bytes.
     pub max_nodes: usize,
+    /// CURVE on every TCP socket: the daemon's keys and the clients it lets
+    /// in; `None`: the NULL mechanism (loopback only, unless `--insecure`).
+    pub curve: Option<DaemonCurve>,
     /// Devices connected at once over TCP; one by default, so the device
     /// that connected first owns the link and others are refused until it
     /// leaves.
@@ -249,6 +252,45 @@ pub struct DaemonConfig {
 
 /// The default transport frame limit: 16 times the protocol's.
 pub const DEFAULT_MAX_TRANSPORT_FRAME: usize = 16 * hrrtc_proto::MAX_FRAME_BYTES;
+
+/// The daemon's CURVE keys and its allow-lists.
+#[derive(Clone, Debug)]
+pub struct DaemonCurve {
+    pub keys: hrrtc_link::guard::curve::KeyPair,
+    /// Client keys let in on the publish and control sockets, and on the
+    /// device socket when `device` is `None`.
+    pub clients: std::collections::HashSet<[u8; 32]>,
+    /// The only key that may connect as the device.
+    pub device: Option<[u8; 32]>,
+}
+
+impl DaemonCurve {
+    /// The keys from their files: the daemon's key pair, the allow-list,
+    /// and the device's key (Z85 or a file).
+    pub fn load(
+        secret: &std::path::Path,
+        clients: &std::path::Path,
+        device: Option<&str>,
+    ) -> Result<DaemonCurve, hrrtc_link::keys::KeyError> {
+        Ok(DaemonCurve {
+            keys: hrrtc_link::keys::load_pair(secret)?,
+            clients: hrrtc_link::keys::load_allowed(clients)?,
+            device: device.map(hrrtc_link::keys::public_key).transpose()?,
+        })
+    }
+
+    /// The security of one of the daemon's sockets.
+    pub fn security(&self, device_socket: bool) -> hrrtc_link::guard::Security {
+        let allowed = match (device_socket, self.device) {
+            (true, Some(key)) => [key].into_iter().collect(),
+            _ => self.clients.clone(),
+        };
+        hrrtc_link::guard::Security::Server(std::sync::Arc::new(hrrtc_link::guard::CurveServer {
+            keys: self.keys.clone(),
+            allowed,
+        }))
+    }
+}
 
 /// How often the roadmap is checkpointed by default.
 pub const DEFAULT_CHECKPOINT_EVERY: Duration = Duration::from_secs(5);
@@ -277,6 +319,7 @@ impl Default for DaemonConfig {
             scene_dir: None,
             max_nodes: DEFAULT_MAX_NODES,
             max_devices: 1,
+            curve: None,
             checkpoint: None,
             checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
             resume: false,
@@ -317,6 +360,9 @@ pub struct FileConfig {
     pub max_devices: Option<usize>,
     pub checkpoint: Option<PathBuf>,
     pub checkpoint_every_s: Option<f64>,
+    pub curve_secret: Option<PathBuf>,
+    pub curve_clients: Option<PathBuf>,
+    pub device_key: Option<String>,
     pub start: Option<bool>,
     pub device: Option<String>,
     pub publish: Option<String>,
@@ -364,6 +410,20 @@ impl FileConfig {
         config.max_nodes = self.max_nodes.unwrap_or(config.max_nodes);
         config.max_devices = self.max_devices.unwrap_or(config.max_devices);
         config.checkpoint = self.checkpoint.or(config.checkpoint);
+        match (&self.curve_secret, &self.curve_clients) {
+            (Some(secret), Some(clients)) => {
+                config.curve = Some(
+                    DaemonCurve::load(secret, clients, self.device_key.as_deref())
+                        .map_err(|e| e.to_string())?,
+                )
+            }
+            (None, None) if self.device_key.is_none() => {}
+            _ => {
+                return Err(
+                    "curve_secret and curve_clients go together (device_key needs both)".into(),
+                )
+            }
+        }
         if let Some(s) = self.checkpoint_every_s {
             config.checkpoint_every = checkpoint_every(s)?;
         }

@@ -110,16 +110,24 @@ impl Daemon {
         let ctx = zmq::Context::new();
         let max = config.max_transport_frame;
         let e = &config.endpoints;
+        let security = |device| {
+            config
+                .curve
+                .as_ref()
+                .map_or(hrrtc_link::guard::Security::Null, |c| c.security(device))
+        };
         let options = |queue| SocketOptions {
             max_message: max,
             queue,
             immediate: false,
             max_connections: socket::MAX_CONNECTIONS,
+            security: security(false),
         };
         // One device owns the link: while it is connected, others are
         // refused (and counted), so no intruder's pose is ever guided.
         let device_options = SocketOptions {
             max_connections: config.max_devices,
+            security: security(true),
             ..options(DEVICE_QUEUE)
         };
         let (device, device_at) = socket::bind(&ctx, zmq::SUB, &e.device, &device_options)?;

@@ -88,13 +88,24 @@ struct RunArgs {
     /// roadmap, counters and path); start as usual if there is none.
     #[arg(long)]
     resume: bool,
+    /// The daemon's CURVE key pair (`hrrtc keygen`): every TCP socket then
+    /// authenticates and encrypts; needs --curve-clients.
+    #[arg(long, requires = "curve_clients", value_name = "FILE")]
+    curve_secret: Option<PathBuf>,
+    /// The client public keys let in (one per line; `cat *.pub` makes one).
+    #[arg(long, requires = "curve_secret", value_name = "FILE")]
+    curve_clients: Option<PathBuf>,
+    /// The only client key that may connect as the device (Z85 or a .pub
+    /// file) [default: any key of --curve-clients, the first to connect].
+    #[arg(long, requires = "curve_secret", value_name = "KEY")]
+    device_key: Option<String>,
     /// Devices connected at once; the first owns the link and later ones
     /// are refused until it leaves [default: 1].
     #[arg(long)]
     max_devices: Option<usize>,
-    /// Accept binding an endpoint other hosts can reach. The peers are not
-    /// authenticated yet: anyone who reaches the control socket can reset
-    /// the roadmap, load a scene or stop the daemon.
+    /// Accept binding an endpoint other hosts can reach without CURVE keys:
+    /// anyone who reaches the control socket can then reset the roadmap,
+    /// load a scene or stop the daemon.
     #[arg(long)]
     insecure: bool,
     /// The directory `load_scene` reads scenes from [default: the directory
@@ -215,17 +226,31 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
     }
     config.path_out = config.path_out.or(Some(args.path_out));
     config.summary_out = config.summary_out.or(Some(args.summary_out));
+    if let (Some(secret), Some(clients)) = (&args.curve_secret, &args.curve_clients) {
+        config.curve = Some(hrrtcd::config::DaemonCurve::load(
+            secret,
+            clients,
+            args.device_key.as_deref(),
+        )?);
+    }
     let e = &config.endpoints;
     let exposed: Vec<&str> = [&e.device, &e.publish, &e.control]
         .into_iter()
         .filter(|ep| reachable_from_other_hosts(ep))
         .map(String::as_str)
         .collect();
-    if !exposed.is_empty() {
+    if let Some(c) = &config.curve {
+        tracing::info!(
+            clients = c.clients.len(),
+            device_key = c.device.is_some(),
+            "CURVE on: peers authenticate with an allowed key, traffic is encrypted"
+        );
+    } else if !exposed.is_empty() {
         if !args.insecure {
             anyhow::bail!(
-                "{} can be reached from other hosts, and hrrtcd does not authenticate its peers yet; \
-                 bind 127.0.0.1, or pass --insecure on a network you trust",
+                "{} can be reached from other hosts without authentication; give the daemon \
+                 CURVE keys (--curve-secret, --curve-clients; `hrrtc keygen`), bind 127.0.0.1, \
+                 or pass --insecure on a network you trust",
                 exposed.join(", ")
             );
         }

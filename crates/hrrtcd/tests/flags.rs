@@ -50,6 +50,26 @@ fn out_of_range_numbers_are_refused() {
             None,
             "--no-checkpoint",
         ),
+        (
+            &["--curve-secret", "daemon.key"][..],
+            None,
+            "--curve-clients",
+        ),
+        (
+            &[][..],
+            Some("curve_secret = \"daemon.key\"\n"),
+            "curve_clients",
+        ),
+        (
+            &[
+                "--curve-secret",
+                "/nonexistent.key",
+                "--curve-clients",
+                "/nonexistent",
+            ][..],
+            None,
+            "/nonexistent.key",
+        ),
     ] {
         let out = hrrtcd(args, config);
         let err = String::from_utf8_lossy(&out.stderr);

@@ -23,7 +23,10 @@
 //! The relays run as tasks on one tokio runtime thread per process
 //! (`hrrtc-guard`), never on the threads that own the sockets.
 
+pub mod curve;
 mod relay;
+mod secure;
+pub mod z85;
 pub mod zmtp;
 
 use std::collections::{HashMap, VecDeque};
@@ -37,7 +40,20 @@ use tokio::net::{TcpListener, TcpStream, UnixListener, UnixStream};
 use tokio::task::{AbortHandle, JoinSet};
 
 pub use relay::Ending;
+pub use secure::{CurveClient, CurveServer};
 pub use zmtp::{Breach, Rules};
+
+/// How a guarded socket's peers are authenticated.
+#[derive(Clone, Debug, Default)]
+pub enum Security {
+    /// ZMTP's NULL mechanism: no authentication, no encryption.
+    #[default]
+    Null,
+    /// CURVE, this side the server (a bound socket).
+    Server(Arc<CurveServer>),
+    /// CURVE, this side the client (a connecting socket).
+    Client(Arc<CurveClient>),
+}
 
 /// Why a guard could not start.
 #[derive(Debug, thiserror::Error)]
@@ -52,10 +68,11 @@ pub enum GuardError {
     },
 }
 
-/// Connection limits of one guarded socket.
-#[derive(Clone, Copy, Debug)]
+/// Connection limits of one guarded socket, and its security.
+#[derive(Clone)]
 pub struct Limits {
     pub rules: Rules,
+    pub security: Security,
     /// Connections open at once.
     pub max_connections: usize,
     /// Connections open at once from one address.
@@ -79,6 +96,7 @@ pub struct Counters {
     pub message_parts: AtomicU64,
     pub command: AtomicU64,
     pub subscriptions: AtomicU64,
+    pub authentication: AtomicU64,
 }
 
 impl Counters {
@@ -90,6 +108,7 @@ impl Counters {
             Breach::MessageParts => &self.message_parts,
             Breach::Command => &self.command,
             Breach::Subscriptions => &self.subscriptions,
+            Breach::Authentication => &self.authentication,
         }
     }
 
@@ -107,6 +126,7 @@ impl Counters {
             message_parts: get(&self.message_parts),
             command: get(&self.command),
             subscriptions: get(&self.subscriptions),
+            authentication: get(&self.authentication),
         }
     }
 }
@@ -126,6 +146,7 @@ pub fn total<'a>(counters: impl IntoIterator<Item = &'a Counters>) -> hrrtc_prot
             message_parts: a.message_parts + b.message_parts,
             command: a.command + b.command,
             subscriptions: a.subscriptions + b.subscriptions,
+            authentication: a.authentication + b.authentication,
         },
     )
 }
@@ -498,18 +519,33 @@ impl Front {
                             let gate2 = gate.clone();
                             let path = path.clone();
                             let task = relays.spawn(async move {
-                                let Ok(inside) = UnixStream::connect(&path).await else {
-                                    return;
+                                let l = &gate2.limits;
+                                let ending = match &l.security {
+                                    Security::Server(server) => {
+                                        secure::serve(
+                                            stream,
+                                            UnixStream::connect(&path),
+                                            server,
+                                            l.rules,
+                                            l.handshake,
+                                            || slot.handshaken(),
+                                        )
+                                        .await
+                                    }
+                                    _ => {
+                                        let Ok(inside) = UnixStream::connect(&path).await else {
+                                            return;
+                                        };
+                                        relay::relay(
+                                            stream,
+                                            inside,
+                                            zmtp::Reader::new(l.rules),
+                                            l.handshake,
+                                            || slot.handshaken(),
+                                        )
+                                        .await
+                                    }
                                 };
-                                let reader = zmtp::Reader::new(gate2.limits.rules);
-                                let ending = relay::relay(
-                                    stream,
-                                    inside,
-                                    reader,
-                                    gate2.limits.handshake,
-                                    || slot.handshaken(),
-                                )
-                                .await;
                                 gate2.ended(ending);
                                 drop(slot);
                             });
@@ -609,15 +645,30 @@ impl Dial {
                                     _ => return,
                                 };
                                 let _ = outside.set_nodelay(true);
-                                let reader = zmtp::Reader::new(gate2.limits.rules);
-                                let ending = relay::relay(
-                                    outside,
-                                    inside,
-                                    reader,
-                                    gate2.limits.handshake,
-                                    || slot.handshaken(),
-                                )
-                                .await;
+                                let l = &gate2.limits;
+                                let ending = match &l.security {
+                                    Security::Client(client) => {
+                                        secure::dial(
+                                            outside,
+                                            inside,
+                                            client,
+                                            l.rules,
+                                            l.handshake,
+                                            || slot.handshaken(),
+                                        )
+                                        .await
+                                    }
+                                    _ => {
+                                        relay::relay(
+                                            outside,
+                                            inside,
+                                            zmtp::Reader::new(l.rules),
+                                            l.handshake,
+                                            || slot.handshaken(),
+                                        )
+                                        .await
+                                    }
+                                };
                                 gate2.ended(ending);
                                 drop(slot);
                             });

@@ -54,6 +54,8 @@ pub enum Breach {
     Command,
     /// Too many subscriptions, or one too large.
     Subscriptions,
+    /// A CURVE peer without an allowed key, or whose boxes do not open.
+    Authentication,
 }
 
 impl Breach {
@@ -65,6 +67,7 @@ impl Breach {
             Breach::MessageParts => "message_parts",
             Breach::Command => "command",
             Breach::Subscriptions => "subscriptions",
+            Breach::Authentication => "authentication",
         }
     }
 }

@@ -221,6 +221,7 @@ pub fn status() -> Status {
             message_parts: 1,
             command: 0,
             subscriptions: 0,
+            authentication: 1,
         },
     }
 }

@@ -4,10 +4,13 @@ start, move the part along the scene's route through the wall's hole at
 250 Hz, read feedback and status until solved, get the path, shut down.
 
 usage: client.py DEVICE PUBLISH CONTROL SCENE_PATH
+With HRRTC_SERVER_KEY (the daemon's public key) and HRRTC_CLIENT_SECRET
+(this client's secret key), both Z85, every socket uses CURVE.
 Prints one JSON line with what it saw; exits non-zero on any failure."""
 
 import json
 import math
+import os
 import sys
 import time
 
@@ -17,8 +20,20 @@ import zmq
 V = 2
 device_ep, publish_ep, control_ep, scene_name = sys.argv[1:5]
 ctx = zmq.Context()
+SERVER_KEY = os.environ.get("HRRTC_SERVER_KEY")
+CLIENT_SECRET = os.environ.get("HRRTC_CLIENT_SECRET")
 
-control = ctx.socket(zmq.REQ)
+
+def socket(kind):
+    s = ctx.socket(kind)
+    if SERVER_KEY:
+        s.curve_serverkey = SERVER_KEY.encode()
+        s.curve_secretkey = CLIENT_SECRET.encode()
+        s.curve_publickey = zmq.curve_public(CLIENT_SECRET.encode())
+    return s
+
+
+control = socket(zmq.REQ)
 control.setsockopt(zmq.LINGER, 0)
 control.setsockopt(zmq.RCVTIMEO, 5000)
 control.connect(control_ep)
@@ -44,10 +59,10 @@ if hello["scene"] is None:
 assert request("hello", client="python test client")["scene"] == "wall_hole"
 request("set_params", alpha=0.5, seed=7, shooter="hrrtc", contact=True)
 
-device = ctx.socket(zmq.PUB)
+device = socket(zmq.PUB)
 device.setsockopt(zmq.LINGER, 0)
 device.connect(device_ep)
-watch = ctx.socket(zmq.SUB)
+watch = socket(zmq.SUB)
 watch.setsockopt(zmq.LINGER, 0)
 watch.setsockopt(zmq.RCVHWM, 100)
 watch.connect(publish_ep)

@@ -37,6 +37,8 @@ enum Command {
     /// Write a CURVE key pair (STEM.key, STEM.pub) for hrrtcd, hrrtc-arm or
     /// a front end; prints the public key.
     Keygen(commands::keygen::Args),
+    /// Print a running daemon's status (get_status) as one JSON line.
+    Status(commands::status::Args),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => commands::demo::run(args),
         Command::Bench(args) => commands::bench::run(args),
         Command::Keygen(args) => commands::keygen::run(args),
+        Command::Status(args) => commands::status::run(args),
     };
     match result {
         Ok(code) => code,

@@ -6,3 +6,4 @@ pub mod demo;
 pub mod figures;
 pub mod keygen;
 pub mod plan;
+pub mod status;

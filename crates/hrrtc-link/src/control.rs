@@ -151,7 +151,17 @@ impl ControlClient {
 
 /// One request on a client of its own, for a program that sends a few.
 pub fn request(endpoint: &str, command: Command, timeout: Duration) -> Result<Response, LinkError> {
-    ControlClient::connect(&zmq::Context::new(), endpoint, timeout)?.request(command)
+    request_with(endpoint, command, timeout, Security::Null)
+}
+
+/// One request on a client of its own that authenticates with `security`.
+pub fn request_with(
+    endpoint: &str,
+    command: Command,
+    timeout: Duration,
+    security: Security,
+) -> Result<Response, LinkError> {
+    ControlClient::connect_with(&zmq::Context::new(), endpoint, timeout, security)?.request(command)
 }
 
 /// `hello` on a client of its own.

@@ -162,11 +162,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     print_summary(&summary, &report, args.time_limit);
     match path {
         Some(path) if summary.status.solved => {
-            write_path(&args.output, &path.waypoints)?;
+            write_path(&args.output, &path)?;
+            let from = |t: &Option<std::collections::BTreeMap<&str, usize>>| {
+                t.as_ref()
+                    .map(|t| {
+                        t.iter()
+                            .map(|(k, v)| format!("{v} {k}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    })
+                    .unwrap_or_default()
+            };
             println!(
-                "path: {} waypoints written to {}",
+                "path: {} waypoints ({}) written to {}; before shortcutting: {}",
                 path.waypoints.len(),
-                args.output.display()
+                from(&summary.path_sources),
+                args.output.display(),
+                from(&summary.raw_path_sources)
             );
             Ok(ExitCode::SUCCESS)
         }
@@ -241,10 +253,11 @@ fn print_summary(summary: &Summary, report: &NetReport, time_limit: f64) {
     );
 }
 
-fn write_path(file: &Path, waypoints: &[hrrtc_proto::Pose]) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(waypoints)?;
-    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(file, text + "\n").with_context(|| format!("writing {}", file.display()))
+/// The path as `hrrtcd --path-out` writes it (the protocol's path message
+/// as JSON: waypoints, length, time, the source of each waypoint),
+/// atomically.
+fn write_path(file: &Path, path: &hrrtc_proto::Path) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(path)? + "\n";
+    hrrtc_core::files::write_atomic(file, text.as_bytes())
+        .with_context(|| format!("writing {}", file.display()))
 }

@@ -82,6 +82,21 @@ pub struct RunResult {
     pub contact_fraction: f64,
     /// Whether the operator reached the end of its route (at least once).
     pub route_done: bool,
+    /// Waypoints of the solution path (the roadmap's own, before
+    /// shortcutting) from each source: start, goal, random, operator,
+    /// contact. Empty when unsolved.
+    pub path_sources: std::collections::BTreeMap<String, usize>,
+}
+
+/// How many of `sources` are of each kind.
+pub fn tally(
+    sources: &[hrrtc_core::roadmap::NodeSource],
+) -> std::collections::BTreeMap<String, usize> {
+    let mut t = std::collections::BTreeMap::new();
+    for s in sources {
+        *t.entry(s.as_str().to_string()).or_default() += 1;
+    }
+    t
 }
 
 enum AnyPlanner {
@@ -141,6 +156,7 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
         t += 1;
     }
     result.solved = planner.get().base().solved();
+    result.path_sources = tally(&planner.get().base().path_sources().unwrap_or_default());
     result.time_s = t as f64 * TICK;
     if let Some(d) = &device {
         result.contact_fraction = d.in_contact as f64 / t.max(1) as f64;

@@ -189,5 +189,10 @@ pub fn run(
         },
         contact_fraction: stats.contact_ticks as f64 / stats.ticks.max(1) as f64,
         route_done: report.servo.operator.finished(),
+        path_sources: summary
+            .raw_path_sources
+            .as_ref()
+            .map(|t| t.iter().map(|(k, v)| (k.to_string(), *v)).collect())
+            .unwrap_or_default(),
     })
 }

@@ -96,14 +96,16 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
     let mut s = String::from(
         "scenario,scene,alpha,seed,solved,time_s,cpu_s,iterations,nodes,edges,collision_checks,\
          random_drawn,random_accepted,operator_drawn,operator_accepted,operator_unchanged,\
-         contact_drawn,contact_accepted,contact_fraction,route_done\n",
+         contact_drawn,contact_accepted,contact_fraction,route_done,\
+         path_waypoints,path_random,path_operator,path_contact\n",
     );
     for (r, runs) in rows.iter().zip(results) {
         for (seed, x) in runs {
             let c = &x.counters;
+            let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
             let _ = writeln!(
                 s,
-                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{}",
+                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{}",
                 r.label,
                 r.scene,
                 r.alpha,
@@ -122,7 +124,11 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
                 c.contact.drawn,
                 c.contact.accepted,
                 x.contact_fraction,
-                x.route_done
+                x.route_done,
+                x.path_sources.values().sum::<usize>(),
+                source("random"),
+                source("operator"),
+                source("contact"),
             );
         }
     }

@@ -18,11 +18,44 @@ use crate::{Config, Real};
 pub type NodeId = usize;
 pub type ComponentId = usize;
 
+/// Where a roadmap node came from: the problem's start and goal, or one of
+/// the planner's three sources (paper, Algorithm 2). A path waypoint that
+/// is no node (a point a shortcut made) is `Shortcut`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NodeSource {
+    Start,
+    Goal,
+    /// A random configuration, or a point RRT's extension towards one
+    /// reached.
+    Random,
+    /// The operator's device configuration q_device (human mode).
+    Operator,
+    /// A contact configuration from the contact shooter.
+    Contact,
+    /// Not a node: a point of a shortened path.
+    Shortcut,
+}
+
+impl NodeSource {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NodeSource::Start => "start",
+            NodeSource::Goal => "goal",
+            NodeSource::Random => "random",
+            NodeSource::Operator => "operator",
+            NodeSource::Contact => "contact",
+            NodeSource::Shortcut => "shortcut",
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Node {
     pub config: Config,
     pub component: ComponentId,
     pub neighbors: Vec<NodeId>,
+    pub source: NodeSource,
 }
 
 #[derive(Clone, Debug)]
@@ -59,8 +92,8 @@ impl Roadmap {
         &self.space
     }
 
-    /// Adds a node in a component of its own.
-    pub fn add_node(&mut self, config: Config) -> NodeId {
+    /// Adds a node from `source` in a component of its own.
+    pub fn add_node(&mut self, config: Config, source: NodeSource) -> NodeId {
         let id = self.nodes.len();
         let component = self.components.len();
         let mut nn = NearestNeighbors::new(self.space.radius);
@@ -74,6 +107,7 @@ impl Roadmap {
             config,
             component,
             neighbors: Vec::new(),
+            source,
         });
         id
     }
@@ -244,7 +278,9 @@ mod tests {
             0.1,
         );
         let mut r = Roadmap::new(space);
-        let ids: Vec<NodeId> = (0..5).map(|i| r.add_node(at(i as Real))).collect();
+        let ids: Vec<NodeId> = (0..5)
+            .map(|i| r.add_node(at(i as Real), NodeSource::Random))
+            .collect();
         assert_eq!(r.component_count(), 5);
         r.connect(ids[0], ids[1]);
         r.connect(ids[3], ids[4]);

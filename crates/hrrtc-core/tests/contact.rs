@@ -525,6 +525,19 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
     };
     let mut p =
         InteractivePlanner::new(Problem::of(&scene), &scene.world, settings, interactive).unwrap();
+    // Before any operator state (no device yet, or a stale link), α = 0
+    // draws nothing: a random sample would be the machine's.
+    assert!(p.waiting_for_operator());
+    for _ in 0..1000 {
+        p.step();
+    }
+    assert_eq!(
+        p.counters().random.drawn,
+        0,
+        "random samples with no operator"
+    );
+    assert_eq!(p.base().iterations, 0);
+    assert_eq!(p.base().roadmap.node_count(), 2);
     // The operator carries the cube along the scene's route, through the hole.
     let route = scene.route.clone();
     for w in route.windows(2) {
@@ -556,6 +569,21 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
         p.base().solved(),
         "following the route through the hole solves wall_hole: {c:?}"
     );
+    // Every waypoint between the start and the goal is the operator's.
+    use hrrtc_core::roadmap::NodeSource;
+    let sources = p.base().path_sources().unwrap();
+    assert_eq!(sources.first(), Some(&NodeSource::Start));
+    assert_eq!(sources.last(), Some(&NodeSource::Goal));
+    assert!(sources[1..sources.len() - 1]
+        .iter()
+        .all(|&s| s == NodeSource::Operator));
+    // After shortcutting, a waypoint is a node's (with its source) or new.
+    let (path, after) = p.base_mut().optimized_path_with_sources().unwrap();
+    assert_eq!(after.len(), path.waypoints.len());
+    assert!(after.iter().all(|s| matches!(
+        s,
+        NodeSource::Start | NodeSource::Goal | NodeSource::Operator | NodeSource::Shortcut
+    )));
 }
 
 /// H-RRT-C with the default settings on the tilted-face scene, δ = 4 mm.

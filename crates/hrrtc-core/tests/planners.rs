@@ -9,6 +9,7 @@ use hrrtc_core::planner::{
     self, BiRrt, Limits, Planner, PlannerBase, PlannerSettings, Problem, Rrt,
 };
 use hrrtc_core::rng::Rng;
+use hrrtc_core::roadmap::NodeSource;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::validation::Validator;
 use hrrtc_core::{Config, Real};
@@ -127,7 +128,7 @@ fn add_configuration_joins_components_with_valid_edges_only() {
         Translation3::new(0.0, 0.15, 0.1),
         UnitQuaternion::identity(),
     );
-    let added = base.add_configuration(&hole);
+    let added = base.add_configuration(&hole, NodeSource::Operator);
     assert!(added.node.is_some());
     assert_eq!(added.connections, 0);
     // In front of the hole on the start side: sees the start and the hole node.
@@ -135,7 +136,7 @@ fn add_configuration_joins_components_with_valid_edges_only() {
         Translation3::new(-0.15, 0.15, 0.1),
         UnitQuaternion::identity(),
     );
-    let added = base.add_configuration(&front);
+    let added = base.add_configuration(&front, NodeSource::Operator);
     assert_eq!(added.connections, 2);
     assert!(base.roadmap.same_component(base.start, added.node.unwrap()));
     // Behind the hole: joins the hole node (now in the start's component) and the goal.
@@ -143,7 +144,7 @@ fn add_configuration_joins_components_with_valid_edges_only() {
         Translation3::new(0.15, 0.15, 0.1),
         UnitQuaternion::identity(),
     );
-    base.add_configuration(&back);
+    base.add_configuration(&back, NodeSource::Operator);
     assert!(base.solved());
     // A configuration inside the wall is refused and adds nothing.
     let nodes = base.roadmap.node_count();
@@ -151,7 +152,10 @@ fn add_configuration_joins_components_with_valid_edges_only() {
         Translation3::new(0.0, -0.3, 0.0),
         UnitQuaternion::identity(),
     );
-    assert_eq!(base.add_configuration(&inside).node, None);
+    assert_eq!(
+        base.add_configuration(&inside, NodeSource::Operator).node,
+        None
+    );
     assert_eq!(base.roadmap.node_count(), nodes);
     for &(a, b) in base.roadmap.edges() {
         assert!(base
@@ -280,7 +284,10 @@ fn add_configuration_refuses_configurations_outside_the_bounds() {
         Translation3::from((space.min.coords + space.max.coords) / 2.0),
         UnitQuaternion::identity(),
     );
-    assert!(base.add_configuration(&inside).node.is_some());
+    assert!(base
+        .add_configuration(&inside, NodeSource::Operator)
+        .node
+        .is_some());
     // Free (there is nothing out there) but 25 cm beyond the bounds.
     let outside = Config::from_parts(
         Translation3::new(
@@ -292,6 +299,9 @@ fn add_configuration_refuses_configurations_outside_the_bounds() {
     );
     let nodes = base.roadmap.node_count();
     assert!(scene.world.is_free(&outside));
-    assert_eq!(base.add_configuration(&outside).node, None);
+    assert_eq!(
+        base.add_configuration(&outside, NodeSource::Operator).node,
+        None
+    );
     assert_eq!(base.roadmap.node_count(), nodes);
 }

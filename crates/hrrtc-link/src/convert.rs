@@ -81,6 +81,20 @@ pub fn vector(v: &Vec3) -> Vector3<Real> {
     }
 }
 
+/// A roadmap node's source as the wire names it.
+pub fn waypoint_source(s: hrrtc_core::roadmap::NodeSource) -> hrrtc_proto::WaypointSource {
+    use hrrtc_core::roadmap::NodeSource as N;
+    use hrrtc_proto::WaypointSource as W;
+    match s {
+        N::Start => W::Start,
+        N::Goal => W::Goal,
+        N::Random => W::Random,
+        N::Operator => W::Operator,
+        N::Contact => W::Contact,
+        N::Shortcut => W::Shortcut,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -702,7 +702,8 @@ mod tests {
             Response::GetPath(Path {
                 waypoints: vec![],
                 length: 0.0,
-                time_s: 0.0
+                time_s: 0.0,
+                sources: vec![],
             })
             .command(),
             "get_path"

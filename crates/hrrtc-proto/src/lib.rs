@@ -45,6 +45,7 @@ pub use geometry::{Pose, Quat, Vec3};
 pub use stream::{
     decode_event, seq_gap, Connections, Contact, ContactPlane, DeviceState, Dropped, Ellipse,
     Event, Feedback, Link, Mode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status,
+    WaypointSource,
 };
 pub use topic::Topic;
 pub use validate::{Invalid, Problem};

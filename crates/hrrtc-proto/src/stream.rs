@@ -392,6 +392,25 @@ pub struct Path {
     pub length: f64,
     /// Planning time until the solution was found (s).
     pub time_s: f64,
+    /// Where each waypoint came from, one per waypoint; absent from older
+    /// daemons' paths (then empty).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<WaypointSource>,
+}
+
+/// Where a path waypoint came from: the start or the goal, one of the
+/// planner's three sources (a random sample, the operator's device
+/// configuration, a contact configuration), or a point the shortcutting
+/// made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WaypointSource {
+    Start,
+    Goal,
+    Random,
+    Operator,
+    Contact,
+    Shortcut,
 }
 
 /// Any stream message, as [`decode_event`] returns it.
@@ -530,6 +549,12 @@ pub(crate) fn validate_path(p: &Path) -> Result<(), Invalid> {
         return Err(invalid("waypoints", Problem::Empty));
     }
     check::count("waypoints", p.waypoints.len(), check::MAX_PATH_WAYPOINTS)?;
+    if !p.sources.is_empty() && p.sources.len() != p.waypoints.len() {
+        return Err(invalid(
+            "sources",
+            Problem::Inconsistent("one source per waypoint, or none"),
+        ));
+    }
     for (i, w) in p.waypoints.iter().enumerate() {
         check::pose("", w).map_err(|e| invalid(format!("waypoints[{i}]{}", e.field), e.problem))?;
     }

@@ -823,6 +823,7 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
         waypoints: vec![far; MAX_PATH_WAYPOINTS],
         length: 1e9,
         time_s: 1e9,
+        sources: vec![WaypointSource::Shortcut; MAX_PATH_WAYPOINTS],
     };
     let sizes = [
         encode(&delta).unwrap().len(),

@@ -25,7 +25,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::PlannerParams;
 
 const MAGIC: &[u8; 8] = b"HRRTC-CK";
-const FORMAT: u32 = 1;
+// 2: node sources.
+const FORMAT: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 8;
 /// The largest checkpoint read back: 10⁸ nodes (the node cap's maximum)
 /// with their edges are about 3.6 GB.
@@ -48,6 +49,9 @@ pub struct SavedSolution {
     pub waypoints: Vec<StoredConfig>,
     pub length: f64,
     pub time_s: f64,
+    /// Each waypoint's source, and those of the path before shortcutting.
+    pub sources: Vec<hrrtc_core::roadmap::NodeSource>,
+    pub raw_sources: Vec<hrrtc_core::roadmap::NodeSource>,
 }
 
 /// One checkpoint file's content.
@@ -107,6 +111,7 @@ impl Checkpoint {
             roadmap: SavedRoadmap {
                 nodes: Vec::new(),
                 edges: Vec::new(),
+                sources: Vec::new(),
                 ..self.roadmap
             },
             solution: self.solution.clone(),
@@ -183,6 +188,8 @@ pub struct Growth {
     pub nodes: Vec<StoredConfig>,
     pub first_edge: usize,
     pub edges: Vec<(u32, u32)>,
+    /// The sources of `nodes`.
+    pub sources: Vec<hrrtc_core::roadmap::NodeSource>,
     pub iterations: u64,
     pub collision_checks: u64,
     pub state: PlannerState,
@@ -290,6 +297,7 @@ fn run(path: PathBuf, rx: Receiver<Update>, resumed: Option<(u64, Checkpoint)>) 
                     nodes,
                     first_edge,
                     edges,
+                    sources,
                     iterations,
                     collision_checks,
                     state,
@@ -330,6 +338,7 @@ fn run(path: PathBuf, rx: Receiver<Update>, resumed: Option<(u64, Checkpoint)>) 
                 }
                 r.nodes.extend(nodes);
                 r.edges.extend(edges);
+                r.sources.extend(sources);
                 r.iterations = iterations;
                 r.collision_checks = collision_checks;
                 let k = &mut c.checkpoint;
@@ -378,6 +387,7 @@ mod tests {
             roadmap: SavedRoadmap {
                 nodes: vec![[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]; 3],
                 edges: vec![(0, 2)],
+                sources: vec![hrrtc_core::roadmap::NodeSource::Random; 3],
                 iterations: 10,
                 collision_checks: 99,
             },

@@ -3,6 +3,7 @@
 //! the threads; the [`DaemonHandle`] it returns reads the status, stops the
 //! daemon, and on [`DaemonHandle::join`] writes the path and the run summary.
 
+use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -315,6 +316,8 @@ impl DaemonHandle {
             path_waypoints: self.path().map(|p| p.waypoints.len()),
             path_length: self.path().map(|p| p.length),
             solution_time_s: self.path().map(|p| p.time_s),
+            path_sources: self.shared.solution().map(|s| tally(&s.sources)),
+            raw_path_sources: self.shared.solution().map(|s| tally(&s.raw_sources)),
             feedback_sent: self.shared.feedback_sent.load(Ordering::Relaxed),
             feedback_dropped: self.shared.feedback_dropped.load(Ordering::Relaxed),
             published: self.counters.sent.load(Ordering::Relaxed),
@@ -366,6 +369,15 @@ impl Drop for DaemonHandle {
     }
 }
 
+/// How many of `sources` are of each kind.
+pub fn tally(sources: &[hrrtc_core::roadmap::NodeSource]) -> BTreeMap<&'static str, usize> {
+    let mut t = BTreeMap::new();
+    for s in sources {
+        *t.entry(s.as_str()).or_default() += 1;
+    }
+    t
+}
+
 /// What a run did, written as JSON when the daemon stops.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -376,6 +388,10 @@ pub struct Summary {
     pub path_length: Option<f64>,
     /// Planning time until the solution (s).
     pub solution_time_s: Option<f64>,
+    /// How many waypoints of the path came from each source, and of the
+    /// path before shortcutting (the roadmap's own start–goal path).
+    pub path_sources: Option<BTreeMap<&'static str, usize>>,
+    pub raw_path_sources: Option<BTreeMap<&'static str, usize>>,
     /// Feedback messages handed to the publisher, and those it had no room for.
     pub feedback_sent: u64,
     pub feedback_dropped: u64,

@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, Sender};
 use hrrtc_core::operator::OperatorState;
 use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, Problem, SourceCounters};
-use hrrtc_link::convert::{pose_from_config, wide};
+use hrrtc_link::convert::{pose_from_config, waypoint_source, wide};
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
 use hrrtc_proto::{ErrorCode, Path, PlannerState, SourceCounts, Sources, Status};
 
@@ -187,6 +187,11 @@ impl PlannerThread {
             }
             if s.state == PlannerState::Running {
                 if let Some(run) = &mut s.run {
+                    if run.planner.waiting_for_operator() {
+                        // α = 0 and no operator: nothing to sample until a
+                        // device state arrives; wait without spinning.
+                        std::thread::sleep(Duration::from_millis(1));
+                    }
                     run.planner.step();
                     if run.planner.base().solved() {
                         // It reports the final counters and deltas itself.
@@ -252,6 +257,8 @@ impl PlannerThread {
                 .collect(),
             length: sol.path.length,
             time_s: sol.path.time_s,
+            sources: sol.sources.clone(),
+            raw_sources: sol.raw_sources.clone(),
         });
         let update = Update::Grow(Box::new(Growth {
             run_id: run.id,
@@ -265,6 +272,10 @@ impl PlannerThread {
             edges: edges[run.checkpointed_edges..]
                 .iter()
                 .map(|&(a, b)| (a as u32, b as u32))
+                .collect(),
+            sources: nodes[run.checkpointed_nodes..]
+                .iter()
+                .map(|n| n.source)
                 .collect(),
             iterations: base.iterations,
             collision_checks: base.validator.checks(),
@@ -321,6 +332,7 @@ impl PlannerThread {
                 waypoints: waypoints.iter().map(pose_from_config).collect(),
                 length: saved.length,
                 time_s: saved.time_s,
+                sources: saved.sources.iter().map(|&s| waypoint_source(s)).collect(),
             };
             if let Ok(frames) = hrrtc_proto::encode_stream(&wire) {
                 self.offer(Outgoing::Encoded(frames));
@@ -328,6 +340,8 @@ impl PlannerThread {
             self.shared.set_solution(Some(Arc::new(Solution {
                 path: wire,
                 waypoints,
+                sources: saved.sources.clone(),
+                raw_sources: saved.raw_sources.clone(),
             })));
         }
         s.rate_mark = (Instant::now(), c.roadmap.iterations);
@@ -495,13 +509,15 @@ impl PlannerThread {
         }
         let time_s = run.elapsed.as_secs_f64();
         let base = run.planner.base_mut();
-        let path = base.optimized_path();
-        let solution = path.and_then(|p| {
+        let raw_sources = base.path_sources().unwrap_or_default();
+        let path = base.optimized_path_with_sources();
+        let solution = path.and_then(|(p, sources)| {
             let length = wide(p.length(&base.validator));
             let wire = Path {
                 waypoints: p.waypoints.iter().map(pose_from_config).collect(),
                 length,
                 time_s,
+                sources: sources.iter().map(|&s| waypoint_source(s)).collect(),
             };
             // Encoded once: the publisher sends these frames as they are.
             match hrrtc_proto::encode_stream(&wire) {
@@ -509,6 +525,8 @@ impl PlannerThread {
                     Solution {
                         path: wire,
                         waypoints: p.waypoints,
+                        sources,
+                        raw_sources,
                     },
                     frames,
                 )),

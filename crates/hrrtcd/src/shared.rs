@@ -10,6 +10,7 @@ use std::sync::{Arc, Condvar, Mutex, RwLock};
 use std::time::Instant;
 
 use hrrtc_core::operator::{ContactDetector, DEFAULT_CONTACT_THRESHOLD};
+use hrrtc_core::roadmap::NodeSource;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::Config;
 use hrrtc_proto::{Dropped, Link, Path, PlannerState, Status};
@@ -61,6 +62,10 @@ pub struct DeviceCounters {
 pub struct Solution {
     pub path: Path,
     pub waypoints: Vec<Config>,
+    /// The source of each waypoint, and of each waypoint of the path before
+    /// shortcutting (the roadmap's own start–goal path).
+    pub sources: Vec<NodeSource>,
+    pub raw_sources: Vec<NodeSource>,
 }
 
 pub struct Shared {

@@ -134,8 +134,25 @@ fn sigterm_stops_the_binary_which_writes_the_path_and_summary_and_exits_0() {
     assert!(wait_until(LONG, || control.status().solved));
     signal(&child, "TERM");
     assert_eq!(exit_code(&mut child), Some(0));
-    assert!(json(&path)["waypoints"].as_array().unwrap().len() >= 2);
-    assert_eq!(json(&summary)["status"]["solved"], true);
+    let written = json(&path);
+    let waypoints = written["waypoints"].as_array().unwrap().len();
+    assert!(waypoints >= 2);
+    // The source of each waypoint: from the start, to the goal.
+    let sources = written["sources"].as_array().unwrap();
+    assert_eq!(sources.len(), waypoints);
+    assert_eq!(sources[0], "start");
+    assert_eq!(sources[waypoints - 1], "goal");
+    let s = json(&summary);
+    assert_eq!(s["status"]["solved"], true);
+    // The summary counts them, and those of the roadmap's own path.
+    let counted: u64 = s["path_sources"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(counted as usize, waypoints);
+    assert!(s["raw_path_sources"]["start"] == 1 && s["raw_path_sources"]["goal"] == 1);
     assert_eq!(std::fs::read_to_string(&precious).unwrap(), "keep me");
     assert!(std::fs::symlink_metadata(&path).unwrap().is_file());
 }

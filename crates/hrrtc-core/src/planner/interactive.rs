@@ -22,6 +22,7 @@ use crate::contact_shooter::{ContactShooter, Rejection, ShooterKind, ShooterPara
 use crate::haptic_sampling::{Ellipse, EllipseParams};
 use crate::operator::OperatorState;
 use crate::rng::Rng;
+use crate::roadmap::NodeSource;
 use crate::{Config, Real};
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -190,6 +191,13 @@ impl InteractivePlanner {
         self.mode
     }
 
+    /// Whether `step` does nothing until an operator state arrives: α = 0
+    /// means every sample outside contact is the operator's, so with no
+    /// operator (none yet, or a stale link) a random one would break it.
+    pub fn waiting_for_operator(&self) -> bool {
+        self.operator.is_none() && self.settings.alpha == 0.0
+    }
+
     /// Algorithm 2's choice for an operator state: `Contact` (line 2) when
     /// the part touches a surface and there is a contact shooter;
     /// otherwise `Operator` when there is an operator and α < 1, where line
@@ -221,7 +229,12 @@ impl InteractivePlanner {
             &mut self.contact_rng,
         );
         match shot.outcome {
-            Ok(q) if base.add_configuration(&q).node.is_some() => {
+            Ok(q)
+                if base
+                    .add_configuration(&q, NodeSource::Contact)
+                    .node
+                    .is_some() =>
+            {
                 self.counters.contact.accepted += 1
             }
             Ok(_) => self.counters.contact.rejected += 1,
@@ -253,7 +266,11 @@ impl InteractivePlanner {
         }
         self.last_device = Some(q);
         self.counters.operator.drawn += 1;
-        if base.add_configuration(&q).node.is_some() {
+        if base
+            .add_configuration(&q, NodeSource::Operator)
+            .node
+            .is_some()
+        {
             self.counters.operator.accepted += 1;
         } else {
             self.counters.operator.rejected += 1;
@@ -291,6 +308,10 @@ impl Planner for InteractivePlanner {
             return;
         }
         let state = self.operator;
+        if self.waiting_for_operator() {
+            self.mode = None;
+            return;
+        }
         let mode = self.mode_for(state.as_ref());
         if let (Mode::Contact, Some(s)) = (mode, state) {
             self.birrt.base_mut().iterations += 1;

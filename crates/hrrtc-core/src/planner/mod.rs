@@ -29,7 +29,7 @@ pub use saved::{config_of_saved, saved_config, RestoreError, SavedRoadmap, Store
 use crate::collision::CollisionWorld;
 use crate::path::{self, Path};
 use crate::rng::Rng;
-use crate::roadmap::{NodeId, Roadmap};
+use crate::roadmap::{NodeId, NodeSource, Roadmap};
 use crate::scene::Scene;
 use crate::space::ConfigSpace;
 use crate::validation::{EdgeCheck, Validator, DEFAULT_RESOLUTION};
@@ -177,8 +177,8 @@ impl PlannerBase {
             }
         }
         let mut roadmap = Roadmap::new(space.clone());
-        let start = roadmap.add_node(problem.start);
-        let goal = roadmap.add_node(problem.goal);
+        let start = roadmap.add_node(problem.start, NodeSource::Start);
+        let goal = roadmap.add_node(problem.goal, NodeSource::Goal);
         Ok(PlannerBase {
             rng: Rng::new(settings.seed),
             problem,
@@ -201,14 +201,15 @@ impl PlannerBase {
     /// nearest. A configuration outside the bounds (an operator who carried
     /// the part around the scene) is refused like one in collision, so that
     /// every node is a configuration of the problem.
-    pub fn add_configuration(&mut self, q: &Config) -> Added {
+    /// `source` is where `q` came from (the operator, the contact shooter).
+    pub fn add_configuration(&mut self, q: &Config, source: NodeSource) -> Added {
         if !self.problem.space.contains(q) || !self.validator.is_free(q) {
             return Added {
                 node: None,
                 connections: 0,
             };
         }
-        let node = self.roadmap.add_node(*q);
+        let node = self.roadmap.add_node(*q, source);
         let mut connections = 0;
         for c in self.roadmap.component_ids() {
             if c == self.roadmap.component_of(node) {
@@ -265,7 +266,7 @@ impl PlannerBase {
             EdgeCheck::Blocked { t } if t > 0.0 => space.interpolate(&a, &goal, t),
             EdgeCheck::Blocked { .. } => return None,
         };
-        let node = self.roadmap.add_node(reached);
+        let node = self.roadmap.add_node(reached, NodeSource::Random);
         self.roadmap.connect(from, node);
         Some(node)
     }
@@ -276,6 +277,33 @@ impl PlannerBase {
         Some(Path::new(
             ids.iter().map(|&n| *self.roadmap.config(n)).collect(),
         ))
+    }
+
+    /// The source of each waypoint of the roadmap's shortest start–goal
+    /// path (as [`PlannerBase::path`] gives it), when solved.
+    pub fn path_sources(&self) -> Option<Vec<NodeSource>> {
+        let ids = self.roadmap.shortest_path(self.start, self.goal)?;
+        Some(ids.iter().map(|&n| self.roadmap.node(n).source).collect())
+    }
+
+    /// The solution path after random shortcutting, with the source of
+    /// each waypoint: a waypoint that is a roadmap node keeps the node's,
+    /// a point the shortcutting made is [`NodeSource::Shortcut`].
+    pub fn optimized_path_with_sources(&mut self) -> Option<(Path, Vec<NodeSource>)> {
+        let raw = self.path()?;
+        let raw_sources = self.path_sources()?;
+        let path = self.optimized_path()?;
+        let sources = path
+            .waypoints
+            .iter()
+            .map(|w| {
+                raw.waypoints
+                    .iter()
+                    .position(|r| r == w)
+                    .map_or(NodeSource::Shortcut, |i| raw_sources[i])
+            })
+            .collect();
+        Some((path, sources))
     }
 
     /// The solution path after random shortcutting.

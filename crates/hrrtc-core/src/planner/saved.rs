@@ -7,7 +7,7 @@
 //! components merge by size, and a node not yet connected is a component of
 //! one that no merge before its first edge can see.
 
-use crate::roadmap::Roadmap;
+use crate::roadmap::{NodeSource, Roadmap};
 use crate::{Config, Real};
 
 use super::PlannerBase;
@@ -24,6 +24,8 @@ pub struct SavedRoadmap {
     pub nodes: Vec<StoredConfig>,
     /// Every undirected edge in order.
     pub edges: Vec<(u32, u32)>,
+    /// Each node's source, in the nodes' order.
+    pub sources: Vec<NodeSource>,
     pub iterations: u64,
     pub collision_checks: u64,
 }
@@ -41,6 +43,8 @@ pub enum RestoreError {
     BadNode(usize),
     #[error("saved edge {index} ({a}, {b}) does not join two distinct saved nodes")]
     BadEdge { index: usize, a: u32, b: u32 },
+    #[error("{sources} node sources saved for {nodes} nodes")]
+    Sources { sources: usize, nodes: usize },
 }
 
 /// A configuration as a checkpoint stores it.
@@ -77,6 +81,7 @@ impl SavedRoadmap {
                 .iter()
                 .map(|&(a, b)| (a as u32, b as u32))
                 .collect(),
+            sources: r.nodes().iter().map(|n| n.source).collect(),
             iterations: base.iterations,
             collision_checks: base.validator.checks(),
         }
@@ -110,6 +115,12 @@ impl PlannerBase {
             .enumerate()
             .map(|(i, s)| config_of_saved(s).ok_or(RestoreError::BadNode(i)))
             .collect::<Result<_, _>>()?;
+        if saved.sources.len() != nodes.len() {
+            return Err(RestoreError::Sources {
+                sources: saved.sources.len(),
+                nodes: nodes.len(),
+            });
+        }
         let count = nodes.len() as u64;
         for (index, &(a, b)) in saved.edges.iter().enumerate() {
             if a == b || u64::from(a.max(b)) >= count {
@@ -121,7 +132,7 @@ impl PlannerBase {
         let mut added = 0usize;
         let mut add_up_to = |roadmap: &mut Roadmap, last: usize| {
             while added <= last {
-                roadmap.add_node(nodes[added]);
+                roadmap.add_node(nodes[added], saved.sources[added]);
                 added += 1;
             }
         };

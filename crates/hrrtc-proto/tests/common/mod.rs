@@ -248,6 +248,12 @@ pub fn path() -> Path {
         ],
         length: 0.0,
         time_s: 212.4,
+        sources: vec![
+            WaypointSource::Start,
+            WaypointSource::Operator,
+            WaypointSource::Contact,
+            WaypointSource::Goal,
+        ],
     };
     path.length = metric_length(&path.waypoints, PATH_PART_RADIUS);
     path

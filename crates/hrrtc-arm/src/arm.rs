@@ -222,18 +222,25 @@ impl VirtualArm {
         self.handle_scene = handle_scene;
         let coupling = self.coupling.evaluate(&motion, &self.proxy);
         let before = self.proxy.pose.translation.vector;
-        let load = self.proxy.step(
-            dt,
-            &coupling.load,
-            &self.contacts.contacts,
-            &self.params.contact,
-        );
+        // A 6D mouse has no collision response: the part follows the hand
+        // through obstacles, as the paper's mouse did (section IV). Contact
+        // is still found, and reported, for what the screen shows.
+        let contacts: &[hrrtc_core::distance_field::ShellContact] = if self.params.feedback {
+            &self.contacts.contacts
+        } else {
+            &[]
+        };
+        let load = self
+            .proxy
+            .step(dt, &coupling.load, contacts, &self.params.contact);
 
         let p = &self.params.contact;
         let w = &self.world;
         self.contacts
             .update(&w.field, &w.shell, &self.proxy.pose, p.report_distance);
-        self.project_out_deep_penetration();
+        if self.params.feedback {
+            self.project_out_deep_penetration();
+        }
 
         self.feedback = if self.params.feedback {
             Wrench {

@@ -35,7 +35,10 @@ pub struct ArmParams {
     pub proxy: ProxyParams,
     /// Scene metres per device metre.
     pub scale: Real,
-    /// When false the device renders no force (a non-actuated 6D mouse).
+    /// When false the device renders no force and the part is not stopped
+    /// by obstacles: a non-actuated 6D mouse, whose part passed through
+    /// obstacles and whose user "had no sense of environment" (paper,
+    /// section IV).
     pub feedback: bool,
 }
 
@@ -79,6 +82,16 @@ pub struct ContactParams {
     pub max_depth: Real,
     /// Shell points within this distance are reported as contact (m).
     pub report_distance: Real,
+    /// Coulomb friction coefficient μ between the part and the obstacles:
+    /// a point sliding at speed v feels μ·f_n against its motion. 0.3, the
+    /// dry metal-on-metal value Whitney (1982, "Quasi-static assembly of
+    /// compliantly supported rigid parts") uses for peg-in-hole jamming.
+    pub friction: Real,
+    /// Below this sliding speed (m/s) friction is viscous (μ·f_n·v/v_s), so
+    /// sticking needs no switching: a point held by less than μ·f_n creeps
+    /// at under this speed. An integration choice, not a property of the
+    /// materials.
+    pub stick_speed: Real,
 }
 
 /// The proxy: the virtual part, a rigid body.
@@ -119,6 +132,8 @@ impl Default for ArmParams {
                 reference_points: 10,
                 max_depth: 0.002,
                 report_distance: 0.0005,
+                friction: 0.3,
+                stick_speed: 1.0e-4,
             },
             proxy: ProxyParams {
                 apparent_mass: 0.2,

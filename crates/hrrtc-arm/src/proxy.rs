@@ -7,6 +7,12 @@
 //! 6×6 system (M + T·D + T²·K)·Δv = T·(F − T·K·v) is solved each tick, with
 //! K and D the stiffness and damping of the coupling and of every active
 //! contact point (Jᵢᵀ k Jᵢ, Jᵢ = [nᵢᵀ, (rᵢ × nᵢ)ᵀ]).
+//!
+//! Each pushing point also has Coulomb friction: against its sliding
+//! velocity v_t, a force μ·f_n·v_t / max(|v_t|, v_s). Written as a damper
+//! of coefficient μ·f_n / max(|v_t|, v_s) on the point's two tangent
+//! directions, it goes into D, so even the stiff sticking regime stays
+//! stable at 1 kHz.
 
 use hrrtc_core::distance_field::ShellContact;
 use hrrtc_core::na::{Matrix6, UnitQuaternion, Vector3, Vector6};
@@ -113,6 +119,11 @@ impl Proxy {
         // Every active point has the same gains, so Σ JᵢᵀJᵢ is summed once
         // (as plain arrays: this loop runs over hundreds of points a tick).
         let mut jtj: [[Real; 6]; 6] = [[0.0; 6]; 6];
+        let mut friction_d: [[Real; 6]; 6] = [[0.0; 6]; 6];
+        let (w0, lin0) = (
+            Vector3::new(v0[3], v0[4], v0[5]),
+            Vector3::new(v0[0], v0[1], v0[2]),
+        );
         for c in contacts.iter().filter(|c| c.depth > 0.0) {
             let n = c.normal.into_inner();
             let r = c.point.coords - centre;
@@ -131,11 +142,35 @@ impl Proxy {
                     *slot += j[a] * j[bb];
                 }
             }
+            if params.friction > 0.0 {
+                let v_point = lin0 + w0.cross(&r);
+                let v_t = v_point - n * n.dot(&v_point);
+                let speed = v_t.norm();
+                let c_t = params.friction * magnitude / speed.max(params.stick_speed);
+                let t1 = if speed > 1.0e-9 {
+                    v_t / speed
+                } else {
+                    n.cross(&Vector3::x())
+                        .try_normalize(1.0e-6)
+                        .unwrap_or_else(|| n.cross(&Vector3::y()).normalize())
+                };
+                for t in [t1, n.cross(&t1)] {
+                    let rt = r.cross(&t);
+                    let jt = [t.x, t.y, t.z, rt.x, rt.y, rt.z];
+                    let slide: Real = (0..6).map(|a| jt[a] * v0[a]).sum();
+                    for a in 0..6 {
+                        force[a] -= c_t * slide * jt[a];
+                        for (bb, slot) in friction_d[a].iter_mut().enumerate() {
+                            *slot += c_t * jt[a] * jt[bb];
+                        }
+                    }
+                }
+            }
             load.points += 1;
         }
         let jtj = Matrix6::from_fn(|a, bb| jtj[a][bb]);
         k_mat += jtj * k;
-        d_mat += jtj * b;
+        d_mat += jtj * b + Matrix6::from_fn(|a, bb| friction_d[a][bb]);
         load.wrench = Wrench {
             force: Vector3::new(force[0], force[1], force[2]) - coupling.wrench.force,
             torque: Vector3::new(force[3], force[4], force[5]) - coupling.wrench.torque,
@@ -228,6 +263,55 @@ mod tests {
         assert!(p.velocity.z > 0.0 && p.velocity.x.abs() < 1e-9);
         // Straight below the centre: no torque.
         assert!(p.angular_velocity.norm() < 1e-6);
+    }
+
+    /// A part pressed on the plane z = 0 by `down` (N) and pushed along x by
+    /// `side` (N) for `seconds`: how far it moved along x (m).
+    fn slide(down: Real, side: Real, seconds: Real, params: &ContactParams) -> Real {
+        let mut p = Proxy::new(Config::translation(0.0, 0.0, 0.05), 0.05, 0.1, 2.0);
+        let corners = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+            .map(|(a, b)| Point3::new(0.05 * a, 0.05 * b, -0.05));
+        let push = CouplingLoad {
+            wrench: Wrench {
+                force: Vector3::new(side, 0.0, -down),
+                torque: Vector3::zeros(),
+            },
+            ..idle()
+        };
+        for _ in 0..(seconds / 1e-3) as usize {
+            let contacts: Vec<ShellContact> = corners
+                .iter()
+                .enumerate()
+                .map(|(index, c)| {
+                    let w = p.pose * c;
+                    ShellContact {
+                        index,
+                        point: w,
+                        normal: Unit::new_normalize(Vector3::z()),
+                        depth: -w.z,
+                    }
+                })
+                .collect();
+            p.step(1e-3, &push, &contacts, params);
+        }
+        p.pose.translation.vector.x
+    }
+
+    #[test]
+    fn friction_holds_a_push_below_mu_times_the_load_and_not_above() {
+        let p = params();
+        assert!((p.friction - 0.3).abs() < 1e-6);
+        // 3 N down: friction can hold 0.9 N.
+        let held = slide(3.0, 0.45, 1.0, &p);
+        assert!(held.abs() < 1.0e-4, "crept {held} m under half the limit");
+        let slid = slide(3.0, 1.8, 1.0, &p);
+        assert!(slid > 0.05, "moved only {slid} m under twice the limit");
+        // Without friction the small push slides too: the test can fail.
+        let frictionless = ContactParams {
+            friction: 0.0,
+            ..params()
+        };
+        assert!(slide(3.0, 0.45, 1.0, &frictionless) > 0.05);
     }
 
     #[test]

@@ -149,3 +149,40 @@ fn a_fast_approach_does_not_tunnel_through_a_thin_plate() {
     let max_pen = states.iter().map(|s| s.penetration()).fold(0.0, f32::max);
     assert!(max_pen < 0.005, "penetration {max_pen}");
 }
+
+/// The 6D mouse (no feedback): nothing stops the part, which a hand moving
+/// straight through the wall carries through it; with feedback the same
+/// hand is held at the wall.
+#[test]
+fn the_mouses_part_goes_through_a_wall() {
+    use hrrtc_arm::operator::RouteParams;
+    use hrrtc_core::Config;
+    let s = scene(0.3, WALL, &[[ON_WALL - 0.01, 0.0, 0.0]]);
+    let w = world(&s, 0.005);
+    let through = |feedback: bool| {
+        let params = ArmParams {
+            feedback,
+            ..ArmParams::for_scene(&s)
+        };
+        let route = vec![
+            Config::translation(ON_WALL - 0.01, 0.0, 0.0),
+            Config::translation(0.2, 0.0, 0.0),
+        ];
+        let mut op = RouteOperator::new(route, s.space.radius, RouteParams::default(), 1);
+        let mut arm = arm(&w, params, s.start);
+        let states = run(&mut arm, &mut op, 4000);
+        (arm.proxy().pose.translation.vector.x, states)
+    };
+    let (x, states) = through(false);
+    assert!(
+        x > 0.075,
+        "the mouse's part stopped at x = {x} (the wall ends at 0.025)"
+    );
+    assert!(
+        states.iter().any(|s| s.penetration() > 0.01),
+        "it never went into the wall"
+    );
+    assert!(states.iter().all(|s| s.feedback_force.norm() == 0.0));
+    let (x, _) = through(true);
+    assert!(x < 0.0, "with feedback the part went to x = {x}");
+}

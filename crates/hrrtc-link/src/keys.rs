@@ -134,12 +134,11 @@ fn warn_if_readable_by_others(_: &Path) {}
 /// A public key given as 40 Z85 characters, or as a file holding one (a
 /// `.pub` or `.key` file).
 pub fn public_key(arg: &str) -> Result<[u8; KEY], KeyError> {
-    if let Some(k) = z85::key(arg) {
-        return Ok(k);
-    }
+    // A file first: a 40-character path of letters, digits, `/`, `.` and
+    // `-` is valid Z85 too.
     let path = Path::new(arg);
     if !path.exists() {
-        return Err(KeyError::NotAKey(arg.chars().take(60).collect()));
+        return z85::key(arg).ok_or_else(|| KeyError::NotAKey(arg.chars().take(60).collect()));
     }
     let text = read(path)?;
     let mut found = None;

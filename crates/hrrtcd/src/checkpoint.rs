@@ -15,6 +15,8 @@
 //! length and FNV-1a 64 hash (u64 each), then the payload in MessagePack.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
@@ -153,7 +155,41 @@ impl Checkpoint {
         if fnv1a(payload) != hash {
             return Err("the payload does not match its hash".into());
         }
-        rmp_serde::from_slice(payload).map_err(|e| format!("undecodable payload: {e}"))
+        let c: Checkpoint =
+            rmp_serde::from_slice(payload).map_err(|e| format!("undecodable payload: {e}"))?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// What the hash cannot vouch for (it is no defence against whoever can
+    /// write the file): numbers and lengths a resume relies on. The roadmap
+    /// itself is checked when it is put back.
+    fn check(&self) -> Result<(), String> {
+        if !(self.elapsed_s.is_finite() && (0.0..=1.0e9).contains(&self.elapsed_s)) {
+            return Err(format!(
+                "elapsed_s {} is not a planning time",
+                self.elapsed_s
+            ));
+        }
+        if self.roadmap.sources.len() != self.roadmap.nodes.len() {
+            return Err("one node source per node expected".into());
+        }
+        if let Some(s) = &self.solution {
+            let valid = s
+                .waypoints
+                .iter()
+                .all(|w| hrrtc_core::planner::config_of_saved(w).is_some());
+            let finite = |x: f64| x.is_finite() && x >= 0.0;
+            if s.waypoints.is_empty()
+                || !valid
+                || s.sources.len() != s.waypoints.len()
+                || !finite(s.length)
+                || !finite(s.time_s)
+            {
+                return Err("the saved solution is not a path".into());
+            }
+        }
+        Ok(())
     }
 
     /// The checkpoint at `path`; `Ok(None)` when there is none.
@@ -211,9 +247,17 @@ pub enum Update {
 pub struct Checkpointer {
     tx: Sender<Update>,
     pub every: Duration,
+    /// Set by the thread when its copy is lost (an update that did not
+    /// continue it): the planner then hands the whole run over again.
+    resend: Arc<AtomicBool>,
 }
 
 impl Checkpointer {
+    /// Whether the thread needs the whole run again; asking clears it.
+    pub fn take_resend(&self) -> bool {
+        self.resend.swap(false, Ordering::AcqRel)
+    }
+
     /// Whether the update was taken; when not, the caller offers it again
     /// later, with whatever has been added since.
     pub fn offer(&self, u: Update) -> bool {
@@ -241,10 +285,12 @@ pub fn spawn(
 ) -> std::io::Result<(Checkpointer, std::thread::JoinHandle<()>)> {
     // Room for one update being written and one waiting.
     let (tx, rx) = crossbeam_channel::bounded(1);
+    let resend = Arc::new(AtomicBool::new(false));
+    let flag = resend.clone();
     let thread = std::thread::Builder::new()
         .name("hrrtcd-checkpoint".into())
-        .spawn(move || run(path, rx, resumed))?;
-    Ok((Checkpointer { tx, every }, thread))
+        .spawn(move || run(path, rx, resumed, flag))?;
+    Ok((Checkpointer { tx, every, resend }, thread))
 }
 
 /// Removes the temporary files that writes cut short by a crash left
@@ -274,7 +320,12 @@ fn remove_stray_temporaries(path: &Path) {
     }
 }
 
-fn run(path: PathBuf, rx: Receiver<Update>, resumed: Option<(u64, Checkpoint)>) {
+fn run(
+    path: PathBuf,
+    rx: Receiver<Update>,
+    resumed: Option<(u64, Checkpoint)>,
+    resend: Arc<AtomicBool>,
+) {
     remove_stray_temporaries(&path);
     let mut copy = resumed.map(|(run_id, checkpoint)| Copy { run_id, checkpoint });
     while let Ok(update) = rx.recv() {
@@ -310,8 +361,10 @@ fn run(path: PathBuf, rx: Receiver<Update>, resumed: Option<(u64, Checkpoint)>) 
                     _ => {
                         if first_node != 0 || first_edge != 0 {
                             tracing::error!(
-                                "checkpoint: an update continues a run this thread has not seen; skipped"
+                                "checkpoint: an update continues a run this thread has not seen; asking for all of it"
                             );
+                            copy = None;
+                            resend.store(true, Ordering::Release);
                             continue;
                         }
                         copy.insert(Copy {
@@ -332,8 +385,10 @@ fn run(path: PathBuf, rx: Receiver<Update>, resumed: Option<(u64, Checkpoint)>) 
                     tracing::error!(
                         first_node,
                         have = r.nodes.len(),
-                        "checkpoint: an update does not continue the copy; skipped"
+                        "checkpoint: an update does not continue the copy; asking for all of it"
                     );
+                    copy = None;
+                    resend.store(true, Ordering::Release);
                     continue;
                 }
                 r.nodes.extend(nodes);
@@ -417,5 +472,38 @@ mod tests {
         assert!(Checkpoint::from_bytes(&later)
             .unwrap_err()
             .contains("format"));
+        // The hash is easy to forge: what a resume relies on is checked.
+        for broken in [
+            Checkpoint {
+                elapsed_s: f64::NAN,
+                ..checkpoint()
+            },
+            Checkpoint {
+                elapsed_s: -1.0,
+                ..checkpoint()
+            },
+            Checkpoint {
+                roadmap: SavedRoadmap {
+                    sources: vec![],
+                    ..checkpoint().roadmap
+                },
+                ..checkpoint()
+            },
+            Checkpoint {
+                solution: Some(SavedSolution {
+                    waypoints: vec![[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]; 2],
+                    length: 1.0,
+                    time_s: 1.0,
+                    sources: vec![],
+                    raw_sources: vec![],
+                }),
+                ..checkpoint()
+            },
+        ] {
+            assert!(
+                Checkpoint::from_bytes(&broken.to_bytes()).is_err(),
+                "{broken:?}"
+            );
+        }
     }
 }

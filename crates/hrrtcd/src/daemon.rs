@@ -92,7 +92,8 @@ impl Daemon {
                     return Err(DaemonError::Resume {
                         path: file,
                         why: format!(
-                            "it was written on scene {} ({}), and {} is not that file as it was then;                              resume on that scene, or remove the checkpoint",
+                            "it was written on scene {} ({}), and {} is not that file as it was then; \
+                             resume on that scene, or remove the checkpoint",
                             c.run.scene_name,
                             c.run.scene_path.display(),
                             ctx.path.display()

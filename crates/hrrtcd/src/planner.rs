@@ -42,10 +42,19 @@ impl Resumed {
         let params = &checkpoint.run.params;
         params.check()?;
         let scene = &scene.scene;
+        // The random streams go on from a seed of their own, not from the
+        // run's start: replaying the samples the run began with would
+        // redo them. Still deterministic for a given checkpoint.
+        let mut settings = params.planner(scene);
+        settings.seed ^= checkpoint
+            .roadmap
+            .iterations
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
         let mut planner = InteractivePlanner::new(
             Problem::of(scene),
             &scene.world,
-            params.planner(scene),
+            settings,
             params.interactive(),
         )
         .map_err(|e| e.to_string())?;
@@ -243,6 +252,10 @@ impl PlannerThread {
             }
             return !s.clear_pending;
         };
+        if ck.take_resend() {
+            run.checkpointed_nodes = 0;
+            run.checkpointed_edges = 0;
+        }
         let base = run.planner.base();
         let roadmap = &base.roadmap;
         let (nodes, edges) = (roadmap.nodes(), roadmap.edges());

@@ -41,7 +41,9 @@ pub enum RestoreError {
     OtherProblem { which: &'static str },
     #[error("saved node {0} is not a configuration (not finite, or not a unit quaternion)")]
     BadNode(usize),
-    #[error("saved edge {index} ({a}, {b}) does not join two distinct saved nodes")]
+    #[error(
+        "saved edge {index} ({a}, {b}) does not join two distinct saved nodes, or repeats one"
+    )]
     BadEdge { index: usize, a: u32, b: u32 },
     #[error("{sources} node sources saved for {nodes} nodes")]
     Sources { sources: usize, nodes: usize },
@@ -122,8 +124,11 @@ impl PlannerBase {
             });
         }
         let count = nodes.len() as u64;
+        // A repeated edge would be dropped by `connect`, leaving fewer
+        // edges than the file counts.
+        let mut seen = std::collections::HashSet::with_capacity(saved.edges.len());
         for (index, &(a, b)) in saved.edges.iter().enumerate() {
-            if a == b || u64::from(a.max(b)) >= count {
+            if a == b || u64::from(a.max(b)) >= count || !seen.insert((a.min(b), a.max(b))) {
                 return Err(RestoreError::BadEdge { index, a, b });
             }
         }
@@ -215,6 +220,13 @@ mod tests {
             fresh().base_mut().restore(&nan),
             Err(RestoreError::BadNode(2))
         );
+        let mut twice = saved.clone();
+        let (a, b) = twice.edges[0];
+        twice.edges.push((b, a));
+        assert!(matches!(
+            fresh().base_mut().restore(&twice),
+            Err(RestoreError::BadEdge { .. })
+        ));
         let mut edge = saved.clone();
         edge.edges.push((0, saved.nodes.len() as u32));
         assert!(matches!(

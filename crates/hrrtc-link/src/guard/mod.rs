@@ -17,8 +17,10 @@
 //! Either way the peer's bytes go through a [`zmtp::Reader`] before libzmq
 //! sees them, and a connection that breaks a limit is closed and counted.
 //! Connections are capped per socket and per peer address; a connection
-//! still in its handshake is the first to go when the cap is reached, so a
-//! flood of half-open connections cannot lock out a real peer.
+//! that has spent half a second in its handshake is the first to go when
+//! the cap is reached, so a flood of half-open connections cannot lock out
+//! a real peer, nor a stream of new ones evict a real peer mid-handshake.
+//! A peer that takes nothing for 10 s is closed.
 //!
 //! The relays run as tasks on one tokio runtime thread per process
 //! (`hrrtc-guard`), never on the threads that own the sockets.
@@ -246,13 +248,18 @@ fn endpoint_of(addr: SocketAddr) -> String {
     format!("tcp://{addr}")
 }
 
+/// How long a connection may take to complete its handshake before a
+/// newcomer may take its slot: a real peer's takes milliseconds (a few
+/// round trips), a half-open one never ends.
+const EVICT_AFTER: Duration = Duration::from_millis(500);
+
 /// Who holds which connection slot of one guarded socket.
 #[derive(Default)]
 struct Slots {
     open: usize,
     per_peer: HashMap<IpAddr, usize>,
     /// Connections in their handshake, oldest first.
-    handshaking: VecDeque<(u64, Option<IpAddr>, AbortHandle)>,
+    handshaking: VecDeque<(u64, Option<IpAddr>, AbortHandle, std::time::Instant)>,
     /// Evicted connections whose slot was given back when they were
     /// evicted, and whose task has not yet been dropped.
     evicted: std::collections::HashSet<u64>,
@@ -284,7 +291,7 @@ struct Slot {
 impl Slot {
     fn handshaken(&self) {
         let mut s = lock(&self.slots);
-        s.handshaking.retain(|(id, _, _)| *id != self.id);
+        s.handshaking.retain(|(id, _, _, _)| *id != self.id);
     }
 }
 
@@ -294,7 +301,7 @@ impl Drop for Slot {
         if s.evicted.remove(&self.id) {
             return;
         }
-        s.handshaking.retain(|(id, _, _)| *id != self.id);
+        s.handshaking.retain(|(id, _, _, _)| *id != self.id);
         s.release(self.peer);
     }
 }
@@ -330,10 +337,17 @@ impl Gate {
             }
         }
         if s.open >= self.limits.max_connections {
-            match s.handshaking.pop_front() {
+            // Only a handshake that has had its chance is cut short: else a
+            // stream of connections would evict a real peer mid-handshake
+            // (the device socket holds one).
+            let ripe = s
+                .handshaking
+                .front()
+                .is_some_and(|(_, _, _, since)| since.elapsed() >= EVICT_AFTER);
+            match ripe.then(|| s.handshaking.pop_front()).flatten() {
                 // The slot is given back now, so this newcomer fits; the
                 // evicted task's own `Slot` then leaves it alone.
-                Some((id, old_peer, task)) => {
+                Some((id, old_peer, task, _)) => {
                     task.abort();
                     s.release(old_peer);
                     s.evicted.insert(id);
@@ -368,7 +382,9 @@ impl Gate {
     }
 
     fn register(&self, id: u64, peer: Option<IpAddr>, task: AbortHandle) {
-        lock(&self.slots).handshaking.push_back((id, peer, task));
+        lock(&self.slots)
+            .handshaking
+            .push_back((id, peer, task, std::time::Instant::now()));
     }
 
     fn ended(&self, ending: Ending) {

@@ -23,6 +23,30 @@ pub enum Ending {
 /// forwarded whole, so this bounds what the guard holds per connection.
 const CHUNK: usize = 16 * 1024;
 
+/// A peer that takes nothing for this long (a zero TCP window, say) is
+/// closed: otherwise its relay, and its connection slot, would wait on the
+/// write for ever, even after libzmq gave the connection up.
+pub const WRITE_STALL: Duration = Duration::from_secs(10);
+
+/// Copies `from` to `to` until either ends or a write stalls.
+pub async fn copy_bounded<R, W>(from: &mut R, to: &mut W)
+where
+    R: AsyncRead + Unpin,
+    W: AsyncWrite + Unpin,
+{
+    let mut buf = vec![0u8; CHUNK];
+    loop {
+        let n = match from.read(&mut buf).await {
+            Ok(0) | Err(_) => return,
+            Ok(n) => n,
+        };
+        match tokio::time::timeout(WRITE_STALL, to.write_all(&buf[..n])).await {
+            Ok(Ok(())) => {}
+            _ => return,
+        }
+    }
+}
+
 /// Relays until either side ends. `handshaken` is called once, when the
 /// untrusted side's handshake is complete (a connection then stops being
 /// one that a newcomer may evict).
@@ -70,7 +94,7 @@ where
         }
     };
     let outward = async {
-        let _ = tokio::io::copy(&mut tr, &mut uw).await;
+        copy_bounded(&mut tr, &mut uw).await;
         Ending::Closed
     };
     tokio::select! {

@@ -230,7 +230,13 @@ where
             }
             let m = sealer.message(f, &body);
             // As libzmq frames it: a plain frame, the MORE flag inside the box.
-            ow.write_all(&frame(0, &m)).await?;
+            let bytes = frame(0, &m);
+            let write = ow.write_all(&bytes);
+            match tokio::time::timeout(super::relay::WRITE_STALL, write).await {
+                Ok(r) => r?,
+                // A peer that takes nothing (see `WRITE_STALL`).
+                Err(_) => return Err(Fail::Closed),
+            }
         }
     };
     let r: Result<(), Fail> = tokio::select! {

@@ -100,6 +100,8 @@ pub struct Reader {
     /// subscription's leading byte).
     head: [u8; NAME_MAX + 1],
     head_len: usize,
+    /// The size of the frame being read.
+    size: u64,
     commands: u64,
     subscriptions: u32,
     broken: Option<Breach>,
@@ -116,6 +118,7 @@ impl Reader {
             bytes: 0,
             head: [0; NAME_MAX + 1],
             head_len: 0,
+            size: 0,
             commands: 0,
             subscriptions: 0,
             broken: None,
@@ -248,6 +251,7 @@ impl Reader {
 
     fn begin_frame(&mut self, size: u64) -> Result<(), Breach> {
         self.head_len = 0;
+        self.size = size;
         if self.flags & FLAG_COMMAND != 0 {
             if size > self.rules.max_command as u64 {
                 return Err(Breach::Command);
@@ -304,7 +308,15 @@ impl Reader {
             return Err(Breach::Command);
         }
         let subscription = matches!(name, Some(b"SUBSCRIBE") | Some(b"CANCEL"));
+        // ZMTP 3.1's command form holds a topic to the same size as 3.0's
+        // message form (the name and its length byte aside).
+        let topic = self
+            .size
+            .saturating_sub(1 + name.map_or(0, |n| n.len() as u64));
         self.commands += 1;
+        if subscription && topic + 1 > self.rules.max_subscription as u64 {
+            return Err(Breach::Subscriptions);
+        }
         if subscription {
             self.count_subscription()?;
         }
@@ -495,6 +507,14 @@ mod tests {
             r.feed(&command(b"SUBSCRIBE", b"path")),
             Err(Breach::Subscriptions)
         );
+        let mut r = open(sub);
+        assert_eq!(
+            r.feed(&command(b"SUBSCRIBE", &[b'x'; 64])),
+            Err(Breach::Subscriptions),
+            "too long a topic in the command form"
+        );
+        let mut r = open(sub);
+        r.feed(&command(b"SUBSCRIBE", &[b'x'; 63])).unwrap();
         let mut r = open(sub);
         assert_eq!(
             r.feed(&frame(0, &[1; 65])),

@@ -473,6 +473,70 @@ impl Drop for Closer {
     }
 }
 
+/// A guard's listening socket: TCP for a bound socket's peers, Unix for
+/// the libzmq behind a connecting socket.
+enum Listener {
+    Tcp(TcpListener),
+    Unix(UnixListener),
+}
+
+/// An accepted connection, and the peer's address when it has one.
+enum Conn {
+    Tcp(TcpStream),
+    Unix(UnixStream),
+}
+
+impl Listener {
+    async fn accept(&self) -> std::io::Result<(Conn, Option<IpAddr>)> {
+        match self {
+            Listener::Tcp(l) => l.accept().await.map(|(s, a)| (Conn::Tcp(s), Some(a.ip()))),
+            Listener::Unix(l) => l.accept().await.map(|(s, _)| (Conn::Unix(s), None)),
+        }
+    }
+}
+
+/// Accepts connections on `listener` until the returned [`Closer`] is
+/// dropped, admits each through `gate`, and runs `relay` on it as a task of
+/// its own; the ending is counted.
+fn accept_loop<R, F>(listener: Listener, gate: Arc<Gate>, relay: R) -> Closer
+where
+    R: Fn(Conn, Arc<Gate>, Slot) -> F + Send + 'static,
+    F: std::future::Future<Output = Ending> + Send + 'static,
+{
+    let (closer, mut close, done) = Closer::new();
+    let task = runtime()
+        .spawn(async move {
+            let mut relays = JoinSet::new();
+            loop {
+                tokio::select! {
+                    _ = &mut close => break,
+                    accepted = listener.accept() => {
+                        let Ok((conn, peer)) = accepted else {
+                            // Out of descriptors, say: wait rather than spin.
+                            tokio::time::sleep(Duration::from_millis(10)).await;
+                            continue;
+                        };
+                        let Some((slot, id)) = gate.admit(peer) else {
+                            continue;
+                        };
+                        let g = gate.clone();
+                        let run = relay(conn, gate.clone(), slot);
+                        let task = relays.spawn(async move {
+                            let ending = run.await;
+                            g.ended(ending);
+                        });
+                        gate.register(id, peer, task);
+                    }
+                    Some(_) = relays.join_next(), if !relays.is_empty() => {}
+                }
+            }
+            drop(listener);
+            flush(relays, done).await;
+        })
+        .abort_handle();
+    closer.with(task)
+}
+
 /// The guard in front of a bound socket: a TCP listener whose connections
 /// are relayed to libzmq's private `ipc://` endpoint. Dropping it closes the
 /// listener and every relayed connection.
@@ -515,66 +579,42 @@ impl Front {
             log: Mutex::new(crate::DropLog::new("guard")),
         });
         let path = inner.0.socket();
-        let (closer, mut close, done) = Closer::new();
-        let task = rt
-            .spawn(async move {
-                let mut relays = JoinSet::new();
-                loop {
-                    tokio::select! {
-                        _ = &mut close => break,
-                        accepted = listener.accept() => {
-                            let Ok((stream, peer)) = accepted else {
-                                // Out of descriptors, say: wait rather than spin.
-                                tokio::time::sleep(Duration::from_millis(10)).await;
-                                continue;
-                            };
-                            let Some((slot, id)) = gate.admit(Some(peer.ip())) else {
-                                continue;
-                            };
-                            let _ = stream.set_nodelay(true);
-                            let gate2 = gate.clone();
-                            let path = path.clone();
-                            let task = relays.spawn(async move {
-                                let l = &gate2.limits;
-                                let ending = match &l.security {
-                                    Security::Server(server) => {
-                                        secure::serve(
-                                            stream,
-                                            UnixStream::connect(&path),
-                                            server,
-                                            l.rules,
-                                            l.handshake,
-                                            || slot.handshaken(),
-                                        )
-                                        .await
-                                    }
-                                    _ => {
-                                        let Ok(inside) = UnixStream::connect(&path).await else {
-                                            return;
-                                        };
-                                        relay::relay(
-                                            stream,
-                                            inside,
-                                            zmtp::Reader::new(l.rules),
-                                            l.handshake,
-                                            || slot.handshaken(),
-                                        )
-                                        .await
-                                    }
-                                };
-                                gate2.ended(ending);
-                                drop(slot);
-                            });
-                            gate.register(id, Some(peer.ip()), task);
-                        }
-                        Some(_) = relays.join_next(), if !relays.is_empty() => {}
+        let closer = accept_loop(Listener::Tcp(listener), gate, move |conn, gate, slot| {
+            let path = path.clone();
+            async move {
+                let Conn::Tcp(stream) = conn else {
+                    return Ending::Closed;
+                };
+                let _ = stream.set_nodelay(true);
+                let l = &gate.limits;
+                match &l.security {
+                    Security::Server(server) => {
+                        secure::serve(
+                            stream,
+                            UnixStream::connect(&path),
+                            server,
+                            l.rules,
+                            l.handshake,
+                            || slot.handshaken(),
+                        )
+                        .await
+                    }
+                    _ => {
+                        let Ok(inside) = UnixStream::connect(&path).await else {
+                            return Ending::Closed;
+                        };
+                        relay::relay(
+                            stream,
+                            inside,
+                            zmtp::Reader::new(l.rules),
+                            l.handshake,
+                            || slot.handshaken(),
+                        )
+                        .await
                     }
                 }
-                drop(listener);
-                flush(relays, done).await;
-            })
-            .abort_handle();
-        let closer = closer.with(task);
+            }
+        });
         Ok(Front {
             public,
             counters,
@@ -637,67 +677,39 @@ impl Dial {
             what: endpoint.to_string(),
             log: Mutex::new(crate::DropLog::new("guard")),
         });
-        let (closer, mut close, done) = Closer::new();
-        let task = rt
-            .spawn(async move {
-                let mut relays = JoinSet::new();
-                loop {
-                    tokio::select! {
-                        _ = &mut close => break,
-                        accepted = listener.accept() => {
-                            let Ok((inside, _)) = accepted else {
-                                tokio::time::sleep(Duration::from_millis(10)).await;
-                                continue;
-                            };
-                            let Some((slot, id)) = gate.admit(None) else {
-                                continue;
-                            };
-                            let gate2 = gate.clone();
-                            let host = host.clone();
-                            let task = relays.spawn(async move {
-                                let connect = TcpStream::connect((host.as_str(), port));
-                                let outside = match tokio::time::timeout(gate2.limits.handshake, connect).await {
-                                    Ok(Ok(s)) => s,
-                                    _ => return,
-                                };
-                                let _ = outside.set_nodelay(true);
-                                let l = &gate2.limits;
-                                let ending = match &l.security {
-                                    Security::Client(client) => {
-                                        secure::dial(
-                                            outside,
-                                            inside,
-                                            client,
-                                            l.rules,
-                                            l.handshake,
-                                            || slot.handshaken(),
-                                        )
-                                        .await
-                                    }
-                                    _ => {
-                                        relay::relay(
-                                            outside,
-                                            inside,
-                                            zmtp::Reader::new(l.rules),
-                                            l.handshake,
-                                            || slot.handshaken(),
-                                        )
-                                        .await
-                                    }
-                                };
-                                gate2.ended(ending);
-                                drop(slot);
-                            });
-                            gate.register(id, None, task);
-                        }
-                        Some(_) = relays.join_next(), if !relays.is_empty() => {}
+        let closer = accept_loop(Listener::Unix(listener), gate, move |conn, gate, slot| {
+            let host = host.clone();
+            async move {
+                let Conn::Unix(inside) = conn else {
+                    return Ending::Closed;
+                };
+                let l = &gate.limits;
+                let connect = TcpStream::connect((host.as_str(), port));
+                let outside = match tokio::time::timeout(l.handshake, connect).await {
+                    Ok(Ok(s)) => s,
+                    _ => return Ending::Closed,
+                };
+                let _ = outside.set_nodelay(true);
+                match &l.security {
+                    Security::Client(client) => {
+                        secure::dial(outside, inside, client, l.rules, l.handshake, || {
+                            slot.handshaken()
+                        })
+                        .await
+                    }
+                    _ => {
+                        relay::relay(
+                            outside,
+                            inside,
+                            zmtp::Reader::new(l.rules),
+                            l.handshake,
+                            || slot.handshaken(),
+                        )
+                        .await
                     }
                 }
-                drop(listener);
-                flush(relays, done).await;
-            })
-            .abort_handle();
-        let closer = closer.with(task);
+            }
+        });
         Ok(Dial {
             inner: format!("ipc://{}", path.display()),
             counters,

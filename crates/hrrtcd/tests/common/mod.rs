@@ -177,25 +177,11 @@ pub fn zmtp_peer(port: u16, socket_type: &str) -> TcpStream {
 }
 
 pub fn zmtp_greeting() -> Vec<u8> {
-    let mut g = vec![0xff, 0, 0, 0, 0, 0, 0, 0, 0, 0x7f, 3, 0];
-    let mut mechanism = b"NULL".to_vec();
-    mechanism.resize(20, 0);
-    g.extend(mechanism);
-    g.push(0); // as-server
-    g.resize(64, 0);
-    g
+    hrrtc_link::attack::greeting()
 }
 
 pub fn zmtp_ready(socket_type: &str) -> Vec<u8> {
-    let mut body = vec![5];
-    body.extend(b"READY");
-    body.push(11);
-    body.extend(b"Socket-Type");
-    body.extend((socket_type.len() as u32).to_be_bytes());
-    body.extend(socket_type.as_bytes());
-    let mut cmd = vec![0x04, body.len() as u8];
-    cmd.extend(body);
-    cmd
+    hrrtc_link::attack::ready(socket_type)
 }
 
 /// The header of a long frame claiming `len` bytes.

@@ -24,10 +24,56 @@ pub struct SavedRoadmap {
     pub nodes: Vec<StoredConfig>,
     /// Every undirected edge in order.
     pub edges: Vec<(u32, u32)>,
-    /// Each node's source, in the nodes' order.
+    /// Each node's source, in the nodes' order (stored as one letter a
+    /// node: a checkpoint of millions of nodes stays small).
+    #[serde(with = "source_letters")]
     pub sources: Vec<NodeSource>,
     pub iterations: u64,
     pub collision_checks: u64,
+}
+
+/// Node sources as a string of one letter each: `s`tart, `g`oal,
+/// `r`andom, `o`perator, `c`ontact (and `x` for a shortcut point, which is
+/// no node).
+mod source_letters {
+    use super::NodeSource;
+
+    const LETTERS: [(NodeSource, char); 6] = [
+        (NodeSource::Start, 's'),
+        (NodeSource::Goal, 'g'),
+        (NodeSource::Random, 'r'),
+        (NodeSource::Operator, 'o'),
+        (NodeSource::Contact, 'c'),
+        (NodeSource::Shortcut, 'x'),
+    ];
+
+    pub fn serialize<S: serde::Serializer>(v: &[NodeSource], s: S) -> Result<S::Ok, S::Error> {
+        let text: String = v
+            .iter()
+            .map(|src| {
+                LETTERS
+                    .iter()
+                    .find(|(k, _)| k == src)
+                    .map_or('?', |(_, c)| *c)
+            })
+            .collect();
+        s.serialize_str(&text)
+    }
+
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(
+        d: D,
+    ) -> Result<Vec<NodeSource>, D::Error> {
+        let text: String = serde::Deserialize::deserialize(d)?;
+        text.chars()
+            .map(|c| {
+                LETTERS
+                    .iter()
+                    .find(|(_, l)| *l == c)
+                    .map(|(k, _)| *k)
+                    .ok_or_else(|| serde::de::Error::custom(format!("{c:?} is no node source")))
+            })
+            .collect()
+    }
 }
 
 /// Why a saved roadmap cannot be put back.

@@ -8,13 +8,7 @@ use std::time::Duration;
 
 /// A ZMTP 3.0 greeting with the NULL mechanism.
 pub fn greeting() -> Vec<u8> {
-    let mut g = vec![0xff, 0, 0, 0, 0, 0, 0, 0, 0, 0x7f, 3, 0];
-    let mut mechanism = b"NULL".to_vec();
-    mechanism.resize(20, 0);
-    g.extend(mechanism);
-    g.push(0);
-    g.resize(64, 0);
-    g
+    crate::guard::zmtp::greeting(b"NULL", false, 0).to_vec()
 }
 
 /// The NULL mechanism's READY command for a socket of `socket_type`.

@@ -12,7 +12,7 @@ use tokio::time::Instant;
 
 use super::curve::{self, CurveError, KeyPair, Nonces, KEY};
 use super::relay::Ending;
-use super::zmtp::{Breach, Reader, Rules};
+use super::zmtp::{frame, greeting, Breach, Reader, Rules, FLAG_COMMAND, FLAG_LONG, FLAG_MORE};
 
 /// The server side of CURVE: its key pair and the client keys it lets in.
 #[derive(Debug)]
@@ -28,9 +28,6 @@ pub struct CurveClient {
     pub server: [u8; KEY],
 }
 
-const FLAG_MORE: u8 = 0x01;
-const FLAG_LONG: u8 = 0x02;
-const FLAG_COMMAND: u8 = 0x04;
 /// HELLO and WELCOME are 200 and 168 bytes; READY and INITIATE carry the
 /// metadata, bounded by the rules' command size.
 const HANDSHAKE_FRAME: usize = 512;
@@ -64,18 +61,6 @@ impl From<Fail> for Ending {
     }
 }
 
-/// A ZMTP 3 greeting for `mechanism`, claiming minor version `minor`.
-pub fn greeting(mechanism: &[u8], as_server: bool, minor: u8) -> [u8; 64] {
-    let mut g = [0u8; 64];
-    g[0] = 0xff;
-    g[9] = 0x7f;
-    g[10] = 3;
-    g[11] = minor;
-    g[12..12 + mechanism.len()].copy_from_slice(mechanism);
-    g[32] = u8::from(as_server);
-    g
-}
-
 /// The minor version of a peer's greeting for `mechanism`.
 fn read_greeting(g: &[u8; 64], mechanism: &[u8]) -> Result<u8, Fail> {
     let field = &g[12..32];
@@ -89,20 +74,6 @@ fn read_greeting(g: &[u8; 64], mechanism: &[u8]) -> Result<u8, Fail> {
     } else {
         Err(Fail::Breach(Breach::Greeting))
     }
-}
-
-/// A frame's bytes: header and body.
-fn frame(flags: u8, body: &[u8]) -> Vec<u8> {
-    let mut f = Vec::with_capacity(9 + body.len());
-    if body.len() > 255 {
-        f.push(flags | FLAG_LONG);
-        f.extend_from_slice(&(body.len() as u64).to_be_bytes());
-    } else {
-        f.push(flags);
-        f.push(body.len() as u8);
-    }
-    f.extend_from_slice(body);
-    f
 }
 
 /// Reads one frame of at most `max` bytes: its flags and body. A larger

@@ -11,12 +11,38 @@
 use std::fmt;
 
 const GREETING: usize = 64;
-const FLAG_MORE: u8 = 0x01;
-const FLAG_LONG: u8 = 0x02;
-const FLAG_COMMAND: u8 = 0x04;
+pub const FLAG_MORE: u8 = 0x01;
+pub const FLAG_LONG: u8 = 0x02;
+pub const FLAG_COMMAND: u8 = 0x04;
 /// The longest command name a reader keeps (`SUBSCRIBE`, 9 bytes, is the
 /// longest ZMTP defines).
 const NAME_MAX: usize = 16;
+
+/// A ZMTP 3 greeting for `mechanism`, claiming minor version `minor`.
+pub fn greeting(mechanism: &[u8], as_server: bool, minor: u8) -> [u8; 64] {
+    let mut g = [0u8; 64];
+    g[0] = 0xff;
+    g[9] = 0x7f;
+    g[10] = 3;
+    g[11] = minor;
+    g[12..12 + mechanism.len()].copy_from_slice(mechanism);
+    g[32] = u8::from(as_server);
+    g
+}
+
+/// A frame's bytes: header and body.
+pub fn frame(flags: u8, body: &[u8]) -> Vec<u8> {
+    let mut f = Vec::with_capacity(9 + body.len());
+    if body.len() > 255 {
+        f.push(flags | FLAG_LONG);
+        f.extend_from_slice(&(body.len() as u64).to_be_bytes());
+    } else {
+        f.push(flags);
+        f.push(body.len() as u8);
+    }
+    f.extend_from_slice(body);
+    f
+}
 
 /// What the peer may send in one direction of one connection.
 #[derive(Clone, Copy, Debug)]
@@ -354,29 +380,6 @@ mod tests {
         }
     }
 
-    fn greeting(mechanism: &[u8]) -> Vec<u8> {
-        let mut g = vec![0u8; 64];
-        g[0] = 0xFF;
-        g[9] = 0x7F;
-        g[10] = 3;
-        g[11] = 1;
-        g[12..12 + mechanism.len()].copy_from_slice(mechanism);
-        g
-    }
-
-    fn frame(flags: u8, body: &[u8]) -> Vec<u8> {
-        let mut f = Vec::new();
-        if body.len() > 255 {
-            f.push(flags | FLAG_LONG);
-            f.extend_from_slice(&(body.len() as u64).to_be_bytes());
-        } else {
-            f.push(flags);
-            f.push(body.len() as u8);
-        }
-        f.extend_from_slice(body);
-        f
-    }
-
     fn command(name: &[u8], rest: &[u8]) -> Vec<u8> {
         let body = [&[name.len() as u8][..], name, rest].concat();
         frame(FLAG_COMMAND, &body)
@@ -388,7 +391,7 @@ mod tests {
 
     fn open(rules: Rules) -> Reader {
         let mut r = Reader::new(rules);
-        r.feed(&greeting(b"NULL")).unwrap();
+        r.feed(&greeting(b"NULL", false, 1)).unwrap();
         r.feed(&ready()).unwrap();
         assert!(r.handshaken());
         r
@@ -396,7 +399,7 @@ mod tests {
 
     #[test]
     fn a_well_formed_stream_passes_whatever_the_chunking() {
-        let mut bytes = greeting(b"NULL");
+        let mut bytes = greeting(b"NULL", false, 1).to_vec();
         bytes.extend(ready());
         for _ in 0..10 {
             bytes.extend(frame(FLAG_MORE, b"device"));
@@ -451,24 +454,24 @@ mod tests {
     fn greetings_of_other_versions_or_mechanisms_are_refused_early() {
         let mut r = Reader::new(rules());
         assert_eq!(r.feed(b"GET / HTTP/1.1\r\n"), Err(Breach::Greeting));
-        let mut zmtp1 = greeting(b"NULL");
+        let mut zmtp1 = greeting(b"NULL", false, 1);
         zmtp1[9] = 0x00;
         assert_eq!(
             Reader::new(rules()).feed(&zmtp1[..10]),
             Err(Breach::Greeting)
         );
-        let mut zmtp2 = greeting(b"NULL");
+        let mut zmtp2 = greeting(b"NULL", false, 1);
         zmtp2[10] = 1;
         assert_eq!(
             Reader::new(rules()).feed(&zmtp2[..11]),
             Err(Breach::Greeting)
         );
         assert_eq!(
-            Reader::new(rules()).feed(&greeting(b"PLAIN")),
+            Reader::new(rules()).feed(&greeting(b"PLAIN", false, 1)),
             Err(Breach::Greeting)
         );
         assert_eq!(
-            Reader::new(rules()).feed(&greeting(b"NULLX")),
+            Reader::new(rules()).feed(&greeting(b"NULLX", false, 1)),
             Err(Breach::Greeting)
         );
     }
@@ -476,10 +479,10 @@ mod tests {
     #[test]
     fn messages_before_the_handshake_and_odd_flags_are_refused() {
         let mut r = Reader::new(rules());
-        r.feed(&greeting(b"NULL")).unwrap();
+        r.feed(&greeting(b"NULL", false, 1)).unwrap();
         assert_eq!(r.feed(&frame(0, b"hi")), Err(Breach::Command));
         let mut r = Reader::new(rules());
-        r.feed(&greeting(b"NULL")).unwrap();
+        r.feed(&greeting(b"NULL", false, 1)).unwrap();
         assert_eq!(r.feed(&command(b"PING", b"")), Err(Breach::Command));
         let mut r = open(rules());
         assert_eq!(r.feed(&[0x08]), Err(Breach::Flags));

@@ -136,6 +136,8 @@ mod tests {
             mode: hrrtc_proto::Mode::Guiding,
             plane: None,
             ellipse: None,
+            pose: None,
+            handle: None,
         };
         let g = guidance(&f);
         assert_eq!((g.force.x, g.torque.z), (1.0, 0.5));

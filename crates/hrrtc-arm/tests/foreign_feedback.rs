@@ -25,6 +25,8 @@ fn feedback(device_seq: u64, device_t: f64, seq: u64) -> Vec<Vec<u8>> {
         mode: Mode::Operator,
         plane: None,
         ellipse: None,
+        pose: None,
+        handle: None,
     };
     encode_stream(&fb).unwrap().to_vec()
 }

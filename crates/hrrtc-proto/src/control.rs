@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::codec::{clip, from_body, read_head, wire::Wire, DecodeError, Head, Loose, Message};
+use crate::scene::{validate_chunk, validate_scene, MeshChunk, SceneInfo};
 use crate::stream::{validate_path, validate_status, Path, Status};
 use crate::validate::{self as check, invalid, Invalid, Problem};
 
@@ -49,11 +50,20 @@ pub enum Command {
     GetPath,
     /// Replies, then stops the daemon cleanly.
     Shutdown,
+    /// Replies with the loaded scene ([`SceneInfo`]): its bounds, start,
+    /// goal, part, and the obstacles from number `first` on, as many as fit.
+    GetScene {
+        #[serde(default)]
+        first: u64,
+    },
+    /// Replies with one chunk of a mesh that `get_scene` names
+    /// ([`MeshChunk`]).
+    GetMesh { mesh: u64, chunk: u64 },
 }
 
 impl Command {
     /// Every command's `cmd`.
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 12] = [
         "hello",
         "load_scene",
         "set_params",
@@ -64,6 +74,8 @@ impl Command {
         "get_status",
         "get_path",
         "shutdown",
+        "get_scene",
+        "get_mesh",
     ];
 
     /// The command's `cmd`.
@@ -79,6 +91,8 @@ impl Command {
             Command::GetStatus => "get_status",
             Command::GetPath => "get_path",
             Command::Shutdown => "shutdown",
+            Command::GetScene { .. } => "get_scene",
+            Command::GetMesh { .. } => "get_mesh",
         }
     }
 
@@ -88,6 +102,8 @@ impl Command {
             "hello" => &["client"],
             "load_scene" => &["path"],
             "set_params" => &Params::FIELDS,
+            "get_scene" => &["first"],
+            "get_mesh" => &["mesh", "chunk"],
             "get_params" | "start" | "pause" | "reset" | "get_status" | "get_path" | "shutdown" => {
                 &[]
             }
@@ -317,6 +333,9 @@ pub enum Response {
     GetStatus(Box<Status>),
     GetPath(Path),
     Shutdown,
+    /// Boxed: a page of obstacles is large.
+    GetScene(Box<SceneInfo>),
+    GetMesh(MeshChunk),
 }
 
 impl Response {
@@ -333,6 +352,8 @@ impl Response {
             Response::GetStatus(_) => "get_status",
             Response::GetPath(_) => "get_path",
             Response::Shutdown => "shutdown",
+            Response::GetScene(_) => "get_scene",
+            Response::GetMesh(_) => "get_mesh",
         }
     }
 }
@@ -512,6 +533,8 @@ enum ResultOut<'a> {
     Params(&'a ParamValues),
     Status(&'a Status),
     Path(&'a Path),
+    Scene(&'a SceneInfo),
+    Mesh(&'a MeshChunk),
     Nothing(Nothing),
 }
 
@@ -537,6 +560,8 @@ impl Serialize for Reply {
                     Response::GetParams(p) => ResultOut::Params(p),
                     Response::GetStatus(st) => ResultOut::Status(st),
                     Response::GetPath(p) => ResultOut::Path(p),
+                    Response::GetScene(s) => ResultOut::Scene(s),
+                    Response::GetMesh(m) => ResultOut::Mesh(m),
                     _ => ResultOut::Nothing(Nothing {}),
                 };
                 (true, Some(r.command()), None, Some(result))
@@ -592,6 +617,8 @@ impl Reply {
             Some("get_params") => read(payload, Response::GetParams),
             Some("get_status") => read(payload, Response::GetStatus),
             Some("get_path") => read(payload, Response::GetPath),
+            Some("get_scene") => read(payload, |s| Response::GetScene(Box::new(s))),
+            Some("get_mesh") => read(payload, Response::GetMesh),
             Some("load_scene") => read(payload, nothing(Response::LoadScene)),
             Some("set_params") => read(payload, nothing(Response::SetParams)),
             Some("start") => read(payload, nothing(Response::Start)),
@@ -650,6 +677,8 @@ impl Message for Reply {
             Ok(Response::GetParams(p)) => validate_param_values(p).map_err(in_result),
             Ok(Response::GetStatus(s)) => validate_status(s).map_err(in_result),
             Ok(Response::GetPath(p)) => validate_path(p).map_err(in_result),
+            Ok(Response::GetScene(s)) => validate_scene(s).map_err(in_result),
+            Ok(Response::GetMesh(m)) => validate_chunk(m).map_err(in_result),
             Ok(_) => Ok(()),
         }
     }

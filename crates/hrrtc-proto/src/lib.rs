@@ -12,7 +12,8 @@
 //! - [`geometry`]: vectors, quaternions and poses in the scene frame;
 //!   [`unity`]: the conversion to a left-handed, Y-up engine frame.
 //! - [`stream`]: the PUB/SUB messages (device state, feedback, status,
-//!   roadmap deltas, solution path) and their topics.
+//!   roadmap deltas, solution path) and their topics; [`scene`]: the scene
+//!   as `get_scene` and `get_mesh` send it.
 //! - [`control`]: the requests and replies of the control socket, and the
 //!   structured error reply owed to any request, however malformed.
 //! - [`codec`]: [`encode`] and [`decode`], with the frame size and protocol
@@ -28,6 +29,7 @@
 pub mod codec;
 pub mod control;
 pub mod geometry;
+pub mod scene;
 pub mod stream;
 pub mod topic;
 pub mod unity;
@@ -42,10 +44,11 @@ pub use control::{
     Reply, ReplyError, Request, Response, Shooter,
 };
 pub use geometry::{Pose, Quat, Vec3};
+pub use scene::{Bounds, MeshChunk, SceneInfo, SceneObstacle, Shape, MESH_CHUNK_TRIANGLES};
 pub use stream::{
     decode_event, seq_gap, Connections, Contact, ContactPlane, DeviceState, Dropped, Ellipse,
     Event, Feedback, Link, Mode, Path, PlannerState, RoadmapDelta, SourceCounts, Sources, Status,
-    WaypointSource,
+    WaypointSource, Web,
 };
 pub use topic::Topic;
 pub use validate::{Invalid, Problem};

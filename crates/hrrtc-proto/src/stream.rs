@@ -105,6 +105,13 @@ pub struct Feedback {
     /// [`Mode::Contact`] and the shooter is `hrrtc`; the same ellipse the
     /// planner draws in.
     pub ellipse: Option<Ellipse>,
+    /// The answered device state's `pose` and `handle`, echoed so that a
+    /// viewer draws the part where the planner sees it. Absent from older
+    /// daemons' feedback.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<Pose>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub handle: Option<Pose>,
 }
 
 /// The planner's mode as the operator should see it.
@@ -217,6 +224,36 @@ pub struct Status {
     /// Absent from older daemons' statuses.
     #[serde(default)]
     pub connections: Connections,
+    /// The web gateway (`hrrtcd --web`): browsers connected, and what it
+    /// refused. Absent from older daemons' statuses; zeros without a
+    /// gateway.
+    #[serde(default)]
+    pub web: Web,
+}
+
+/// What the daemon's web gateway let in, refused and dropped since the
+/// daemon started (PROTOCOL.md section 15).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Web {
+    /// WebSocket clients connected now.
+    pub clients: u64,
+    /// WebSocket connections accepted.
+    pub accepted: u64,
+    /// Connections turned away: over the cap, an HTTP request that is not
+    /// one, or too slow, or a WebSocket from a page of another origin.
+    pub refused: u64,
+    /// WebSocket connections closed for breaking the rules: a broken or
+    /// oversized frame, a text frame, or a client that takes nothing.
+    pub closed: u64,
+    /// Inbound messages dropped: undecodable, invalid, an unknown topic, or
+    /// device states from a tab that does not hold the device.
+    pub dropped_in: u64,
+    /// Outbound messages a slow client never got: replaced by newer ones,
+    /// or roadmap deltas past its queue.
+    pub dropped_out: u64,
+    /// Device states passed on from browsers to the device socket.
+    pub device_states: u64,
 }
 
 /// What the guard in front of the daemon's sockets let in and refused,
@@ -379,6 +416,11 @@ pub struct RoadmapDelta {
     /// New undirected edges, as pairs of node numbers; either end may be a
     /// node of an earlier delta.
     pub edges: Vec<[u64; 2]>,
+    /// Where each new node came from (`start`, `goal`, `random`,
+    /// `operator`, `contact`), one per node; absent from older daemons'
+    /// deltas (then empty).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<WaypointSource>,
 }
 
 /// A solution path, published on `path` when found and returned by `get_path`.
@@ -509,6 +551,11 @@ fn validate_feedback(f: &Feedback) -> Result<(), Invalid> {
         check::in_range("ellipse.phi", e.phi, 0.0, std::f64::consts::FRAC_PI_2)?;
         check::non_negative("ellipse.area", e.area)?;
     }
+    for (field, p) in [("pose", &f.pose), ("handle", &f.handle)] {
+        if let Some(p) = p {
+            check::pose(field, p)?;
+        }
+    }
     Ok(())
 }
 
@@ -526,6 +573,12 @@ pub(crate) fn validate_status(s: &Status) -> Result<(), Invalid> {
 fn validate_roadmap_delta(d: &RoadmapDelta) -> Result<(), Invalid> {
     check::count("nodes", d.nodes.len(), check::MAX_DELTA_NODES)?;
     check::count("edges", d.edges.len(), check::MAX_DELTA_EDGES)?;
+    if !d.sources.is_empty() && d.sources.len() != d.nodes.len() {
+        return Err(invalid(
+            "sources",
+            Problem::Inconsistent("one source per node, or none"),
+        ));
+    }
     for (i, n) in d.nodes.iter().enumerate() {
         check::pose("", n).map_err(|e| invalid(format!("nodes[{i}]{}", e.field), e.problem))?;
     }

@@ -138,6 +138,8 @@ fn every_message_type_and_every_command_has_a_fixture() {
         "reply_ok",
         "reply_get_status",
         "reply_get_path",
+        "reply_get_scene",
+        "reply_get_mesh",
         "reply_error",
     ] {
         assert!(names.contains(reply), "{reply}");

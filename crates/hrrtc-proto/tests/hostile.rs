@@ -179,8 +179,10 @@ fn every_single_byte_change_of_every_fixture_decodes_or_is_refused_without_panic
             }
         }
     }
-    // Most changes break the frame: the check above is not vacuous.
-    assert!(refused * 10 > total * 6, "{refused} of {total} refused");
+    // Most changes break the frame: the check above is not vacuous. (A
+    // byte changed inside a number mostly gives another valid number, and
+    // the mesh chunk is mostly numbers.)
+    assert!(refused * 2 > total, "{refused} of {total} refused");
 }
 
 #[test]
@@ -781,12 +783,14 @@ fn the_encoder_refuses_what_the_decoder_would() {
         first_node: u64::MAX,
         nodes: vec![Pose::IDENTITY; 2],
         edges: vec![[u64::MAX - 1, 0]],
+        sources: vec![],
     };
     assert!(encode(&d).is_ok());
     let d = RoadmapDelta {
         first_node: u64::MAX,
         nodes: vec![Pose::IDENTITY],
         edges: vec![[u64::MAX, 0]],
+        sources: vec![],
     };
     assert!(matches!(
         encode(&d),
@@ -815,6 +819,16 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
         edges: (0..MAX_DELTA_EDGES as u64)
             .map(|i| [first + i % 256, first + (i + 1) % 256])
             .collect(),
+        sources: vec![WaypointSource::Operator; MAX_DELTA_NODES],
+    };
+    // A chunk of triangles that share no vertex, at the largest
+    // coordinates, with the largest obstacle names in a page of them.
+    let chunk = MeshChunk {
+        mesh: u64::MAX,
+        chunk: u64::MAX - 1,
+        chunks: u64::MAX,
+        positions: vec![-999.999_9_f32; 9 * MESH_CHUNK_TRIANGLES],
+        indices: (0..3 * MESH_CHUNK_TRIANGLES as u32).collect(),
     };
     let long = "é".repeat(MAX_TEXT_BYTES / 2);
     let mut st = status();
@@ -831,6 +845,9 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
             .unwrap()
             .len(),
         encode(&path).unwrap().len(),
+        encode(&Reply::ok(u64::MAX, Response::GetMesh(chunk)))
+            .unwrap()
+            .len(),
         encode(&Reply::ok(u64::MAX, Response::GetStatus(Box::new(st))))
             .unwrap()
             .len(),

@@ -24,6 +24,7 @@ use hrrtc_link::socket;
 use hrrtc_link::DropLog;
 
 use crate::planner::{Ack, Command, Order};
+use crate::scene_wire;
 use crate::shared::{SceneCtx, Shared};
 use crate::MAX_PARTS;
 
@@ -192,6 +193,25 @@ impl Control {
                 )),
             },
             Request::Shutdown => Ok(Response::Shutdown),
+            Request::GetScene { first } => match self.shared.scene() {
+                None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
+                Some(c) if first > 0 && first >= c.scene.world.obstacles.len() as u64 => Err((
+                    ErrorCode::InvalidParam,
+                    format!(
+                        "first: the scene has {} obstacles, numbered from 0",
+                        c.scene.world.obstacles.len()
+                    ),
+                )),
+                Some(c) => Ok(Response::GetScene(Box::new(scene_wire::scene_info(
+                    &c.scene, first,
+                )))),
+            },
+            Request::GetMesh { mesh, chunk } => match self.shared.scene() {
+                None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
+                Some(c) => scene_wire::mesh_chunk(&c.scene, mesh, chunk)
+                    .map(Response::GetMesh)
+                    .map_err(|why| (ErrorCode::InvalidParam, why)),
+            },
         })
     }
 

@@ -34,6 +34,7 @@ mod latest;
 mod operator;
 mod planner;
 mod publisher;
+mod scene_wire;
 mod shared;
 
 /// The most frames the daemon keeps of one message: its messages have at

@@ -91,6 +91,8 @@ impl OperatorThread {
             fb.seq = feedback_seq;
             fb.device_seq = state.seq;
             fb.device_t = state.t;
+            fb.pose = Some(state.pose);
+            fb.handle = Some(state.handle);
             feedback_seq += 1;
             match self.out.try_send(Outgoing::Feedback(Box::new(fb))) {
                 Ok(()) => shared.feedback_sent.fetch_add(1, Ordering::Relaxed),
@@ -156,6 +158,8 @@ impl OperatorThread {
             mode,
             plane,
             ellipse,
+            pose: None,
+            handle: None,
         };
         // An ellipse rounded out of the protocol's tolerances in f32 is left
         // out rather than the whole feedback lost.

@@ -496,6 +496,7 @@ impl PlannerThread {
             first_node: 0,
             nodes: Vec::new(),
             edges: Vec::new(),
+            sources: Vec::new(),
         });
     }
 
@@ -634,6 +635,10 @@ impl PlannerThread {
             nodes: nodes[run.nodes_sent..nodes_end]
                 .iter()
                 .map(|n| n.config)
+                .collect(),
+            sources: nodes[run.nodes_sent..nodes_end]
+                .iter()
+                .map(|n| waypoint_source(n.source))
                 .collect(),
             edges: edges[run.edges_sent..edges_end]
                 .iter()

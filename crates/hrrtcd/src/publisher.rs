@@ -13,7 +13,7 @@ use crossbeam_channel::{Receiver, RecvTimeoutError};
 use hrrtc_core::Config;
 use hrrtc_link::convert::pose_from_config;
 use hrrtc_link::socket::send_frames;
-use hrrtc_proto::{encode_stream, Feedback, RoadmapDelta, StreamMessage};
+use hrrtc_proto::{encode_stream, Feedback, RoadmapDelta, StreamMessage, WaypointSource};
 
 use crate::shared::Shared;
 
@@ -27,6 +27,7 @@ pub enum Outgoing {
         first_node: u64,
         nodes: Vec<Config>,
         edges: Vec<[u64; 2]>,
+        sources: Vec<WaypointSource>,
     },
     /// A message already encoded as its two frames (the path).
     Encoded([Vec<u8>; 2]),
@@ -68,10 +69,12 @@ impl Publisher {
                     first_node,
                     nodes,
                     edges,
+                    sources,
                 }) => self.send(&RoadmapDelta {
                     first_node,
                     nodes: nodes.iter().map(pose_from_config).collect(),
                     edges,
+                    sources,
                 }),
                 Ok(Outgoing::Encoded(frames)) => self.send_encoded(&frames),
                 Err(RecvTimeoutError::Timeout) => {}

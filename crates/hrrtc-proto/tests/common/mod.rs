@@ -149,6 +149,8 @@ pub fn feedback_contact() -> Feedback {
             phi: std::f64::consts::LN_2 / 4.0,
             area: PI * 0.04 * 0.02,
         }),
+        pose: Some(device_state_contact().pose),
+        handle: Some(device_state_contact().handle),
     }
 }
 
@@ -164,6 +166,8 @@ pub fn feedback_guiding() -> Feedback {
         mode: Mode::Guiding,
         plane: None,
         ellipse: None,
+        pose: None,
+        handle: None,
     }
 }
 
@@ -223,6 +227,15 @@ pub fn status() -> Status {
             subscriptions: 0,
             authentication: 1,
         },
+        web: Web {
+            clients: 1,
+            accepted: 3,
+            refused: 1,
+            closed: 1,
+            dropped_in: 2,
+            dropped_out: 40,
+            device_states: 0,
+        },
     }
 }
 
@@ -235,6 +248,11 @@ pub fn roadmap_delta() -> RoadmapDelta {
             Pose::new([-0.074, 0.061, 0.064], Pose::IDENTITY.orientation),
         ],
         edges: vec![[1_870, 1_412], [1_871, 1_870], [1_872, 1_871]],
+        sources: vec![
+            WaypointSource::Random,
+            WaypointSource::Contact,
+            WaypointSource::Operator,
+        ],
     }
 }
 
@@ -384,6 +402,22 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
         ("request_get_path", Box::new(request(9, Command::GetPath))),
         ("request_shutdown", Box::new(request(10, Command::Shutdown))),
         (
+            "request_get_scene",
+            Box::new(request(12, Command::GetScene { first: 0 })),
+        ),
+        (
+            "request_get_mesh",
+            Box::new(request(13, Command::GetMesh { mesh: 0, chunk: 0 })),
+        ),
+        (
+            "reply_get_scene",
+            Box::new(Reply::ok(12, Response::GetScene(Box::new(scene_info())))),
+        ),
+        (
+            "reply_get_mesh",
+            Box::new(Reply::ok(13, Response::GetMesh(mesh_chunk()))),
+        ),
+        (
             "reply_hello",
             Box::new(Reply::ok(
                 1,
@@ -418,6 +452,66 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
         ("reply_error_bad_version", Box::new(bad_version)),
         ("reply_error_unreadable", Box::new(unreadable)),
     ]
+}
+
+/// `wall_hole` as `get_scene` sends it, with a mesh obstacle added: a wall
+/// of two boxes around the hole and a tetrahedron on the floor.
+pub fn scene_info() -> SceneInfo {
+    SceneInfo {
+        name: "wall_hole".into(),
+        description: "a cube through a square hole in a wall".into(),
+        bounds: Bounds {
+            min: [-0.5, -0.5, -0.3],
+            max: [0.5, 0.5, 0.5],
+        },
+        resolution: 0.005,
+        start: Pose::new([-0.35, -0.25, -0.2], Pose::IDENTITY.orientation),
+        goal: Pose::new([0.35, 0.25, 0.25], QUARTER_TURN),
+        part: Shape::Box {
+            size: [0.1, 0.1, 0.1],
+        },
+        obstacles_total: 3,
+        first: 0,
+        obstacles: vec![
+            SceneObstacle {
+                name: "wall below the hole".into(),
+                pose: Pose::new([0.0, 0.0, -0.1], Pose::IDENTITY.orientation),
+                shape: Shape::Box {
+                    size: [0.05, 1.0, 0.4],
+                },
+            },
+            SceneObstacle {
+                name: "wall above the hole".into(),
+                pose: Pose::new([0.0, 0.0, 0.35], Pose::IDENTITY.orientation),
+                shape: Shape::Box {
+                    size: [0.05, 1.0, 0.3],
+                },
+            },
+            SceneObstacle {
+                name: "tetrahedron".into(),
+                pose: Pose::new([0.3, -0.3, -0.3], TURNED),
+                shape: Shape::Mesh {
+                    mesh: 0,
+                    triangles: 4,
+                    chunks: 1,
+                },
+            },
+        ],
+    }
+}
+
+/// The tetrahedron of [`scene_info`], whole in one chunk (coordinates a
+/// float 32 holds exactly, so the JSON twin reads the same).
+pub fn mesh_chunk() -> MeshChunk {
+    MeshChunk {
+        mesh: 0,
+        chunk: 0,
+        chunks: 1,
+        positions: vec![
+            0.0, 0.0, 0.0, 0.125, 0.0, 0.0, 0.0, 0.125, 0.0, 0.0, 0.0, 0.125,
+        ],
+        indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
+    }
 }
 
 /// SplitMix64: a small, seeded, portable random source.

@@ -150,7 +150,7 @@ pub(crate) fn validate_chunk(c: &MeshChunk) -> Result<(), Invalid> {
     if c.chunk >= c.chunks {
         return Err(invalid("chunk", Problem::Inconsistent("chunk < chunks")));
     }
-    if c.positions.len() % 3 != 0 || c.indices.len() % 3 != 0 {
+    if !c.positions.len().is_multiple_of(3) || !c.indices.len().is_multiple_of(3) {
         return Err(invalid(
             "positions",
             Problem::Inconsistent("positions and indices come in threes"),

@@ -45,6 +45,21 @@ pub struct Args {
     /// Device states per second from the arm to the daemon (up to 1000).
     #[arg(long, default_value_t = hrrtc_proto::DEVICE_RATE_HZ)]
     rate: f64,
+    /// Watch it in a browser: serve the viewer here (the daemon's `--web`)
+    /// and print its URL. Planning starts once a page has connected (or
+    /// after --view-wait seconds), and the view stays up --hold seconds
+    /// after the solution.
+    #[arg(long, value_name = "ADDRESS", num_args = 0..=1, default_missing_value = "127.0.0.1:8080")]
+    view: Option<std::net::SocketAddr>,
+    /// Where three.js is installed (see `hrrtcd --web-three`).
+    #[arg(long, value_name = "DIR", default_value = hrrtcd::web::DEFAULT_THREE)]
+    web_three: PathBuf,
+    /// With --view: the longest wait for a page before planning starts (s).
+    #[arg(long, default_value_t = 60.0)]
+    view_wait: f64,
+    /// With --view: how long the view stays up after the end (s).
+    #[arg(long, default_value_t = 30.0)]
+    hold: f64,
 }
 
 /// How often the progress line is redrawn, and how often a line is printed
@@ -97,9 +112,19 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             seed: args.seed,
             ..PlannerParams::default()
         },
+        web: args.view.map(|listen| hrrtcd::web::WebConfig {
+            listen,
+            three: args.web_three.clone(),
+        }),
         ..DaemonConfig::default()
     })
     .context("starting the daemon")?;
+    if let Some(address) = daemon.web_address() {
+        if !address.ip().is_loopback() {
+            bail!("--view {address}: the viewer has no authentication; give a loopback address");
+        }
+        eprintln!("view: http://{address}/");
+    }
     let endpoints = daemon.endpoints().clone();
     eprintln!(
         "daemon on {} (device), {} (publish), {} (control)",
@@ -130,6 +155,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             "warning: the daemon has no device state after {LINK_WAIT:?}; planning without it"
         );
     }
+    if args.view.is_some() {
+        let waited = Instant::now();
+        eprintln!("waiting for a page to open the view...");
+        while daemon.status().web.clients == 0 && waited.elapsed().as_secs_f64() < args.view_wait {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
     net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
         .context("starting the planner")?;
 
@@ -155,9 +187,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if live {
         eprintln!();
     }
+    let path = daemon.path();
+    if let (Some(path), true) = (&path, args.view.is_some()) {
+        write_path(&args.output, path)?;
+    }
+    if args.view.is_some() && args.hold > 0.0 {
+        eprintln!("the view stays up {} s (Ctrl-C ends it)", args.hold);
+        std::thread::sleep(Duration::from_secs_f64(args.hold));
+    }
 
     let report = link.stop();
-    let path = daemon.path();
     let summary = daemon.join().context("stopping the daemon")?;
     print_summary(&summary, &report, args.time_limit);
     match path {

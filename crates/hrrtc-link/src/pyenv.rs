@@ -10,8 +10,9 @@ fn workspace() -> PathBuf {
 }
 
 /// The Python packages the tests use: a protocol client (pyzmq, msgpack)
-/// and the independent geometry re-check (python-fcl, numpy).
-const PACKAGES: [&str; 4] = ["pyzmq", "msgpack", "python-fcl", "numpy"];
+/// the independent geometry re-check (python-fcl, numpy) and the browser
+/// tests (selenium, with Debian's chromium and chromium-driver).
+const PACKAGES: [&str; 5] = ["pyzmq", "msgpack", "python-fcl", "numpy", "selenium"];
 
 /// Python with [`PACKAGES`]: `$HRRTC_PYTHON` if set, else a virtual
 /// environment in `target/pyenv`, made once (with a lock file, so concurrent

@@ -248,6 +248,8 @@ pub struct DaemonConfig {
     pub path_out: Option<PathBuf>,
     /// Where to write the run summary (JSON) when the daemon stops.
     pub summary_out: Option<PathBuf>,
+    /// The web gateway: the page and its WebSocket; `None`: off.
+    pub web: Option<crate::web::WebConfig>,
 }
 
 /// The default transport frame limit: 16 times the protocol's.
@@ -331,6 +333,7 @@ impl Default for DaemonConfig {
             status_rate_hz: hrrtc_proto::STATUS_RATE_HZ,
             path_out: None,
             summary_out: None,
+            web: None,
         }
     }
 }

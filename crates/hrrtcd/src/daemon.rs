@@ -112,9 +112,16 @@ impl Daemon {
         let ctx = zmq::Context::new();
         let max = config.max_transport_frame;
         let e = &config.endpoints;
+        // The web gateway connects to the daemon's own sockets with the
+        // daemon's own keys.
+        let curve = config.curve.clone().map(|mut c| {
+            if config.web.is_some() {
+                c.clients.insert(c.keys.public);
+            }
+            c
+        });
         let security = |device| {
-            config
-                .curve
+            curve
                 .as_ref()
                 .map_or(hrrtc_link::guard::Security::Null, |c| c.security(device))
         };
@@ -235,11 +242,37 @@ impl Daemon {
             scene_dir: config.scene_dir(),
         };
         threads.push(spawn("hrrtcd-control", Box::new(move || control.run()))?);
+        let web = match &config.web {
+            Some(w) => {
+                let client = curve
+                    .as_ref()
+                    .map_or(hrrtc_link::guard::Security::Null, |c| {
+                        hrrtc_link::guard::Security::Client(Arc::new(
+                            hrrtc_link::guard::CurveClient {
+                                keys: c.keys.clone(),
+                                server: c.keys.public,
+                            },
+                        ))
+                    });
+                let gateway = crate::web::Gateway::start(
+                    w,
+                    &endpoints,
+                    client,
+                    shared.clone(),
+                    shared.web.clone(),
+                )?;
+                let address = gateway.address;
+                threads.extend(gateway.into_threads());
+                Some(address)
+            }
+            None => None,
+        };
 
         Ok(DaemonHandle {
             shared,
             threads,
             endpoints,
+            web,
             counters,
             path_out: config.path_out,
             summary_out: config.summary_out,
@@ -253,6 +286,7 @@ pub struct DaemonHandle {
     shared: Arc<Shared>,
     threads: Vec<JoinHandle<()>>,
     endpoints: Endpoints,
+    web: Option<std::net::SocketAddr>,
     counters: Arc<PublishCounters>,
     path_out: Option<PathBuf>,
     summary_out: Option<PathBuf>,
@@ -274,6 +308,11 @@ impl DaemonHandle {
     /// The endpoints bound, with any `*` port resolved.
     pub fn endpoints(&self) -> &Endpoints {
         &self.endpoints
+    }
+
+    /// Where the web gateway listens (`--web`), its port resolved.
+    pub fn web_address(&self) -> Option<std::net::SocketAddr> {
+        self.web
     }
 
     /// The status as `get_status` would return it.

@@ -13,7 +13,9 @@
 //! - [`control`]: the control socket (REQ/REP semantics), one
 //!   structured reply per request;
 //! - [`checkpoint`]: the roadmap written periodically and atomically, off
-//!   the planner thread, for `--resume`.
+//!   the planner thread, for `--resume`;
+//! - [`web`]: with `--web`, the browser front end and its WebSocket, a
+//!   protocol client of the daemon's own sockets.
 //!
 //! Between them: latest-value slots (`latest`) where only the newest
 //! matters, bounded channels that are offered to without blocking elsewhere,
@@ -36,6 +38,7 @@ mod planner;
 mod publisher;
 mod scene_wire;
 mod shared;
+pub mod web;
 
 /// The most frames the daemon keeps of one message: its messages have at
 /// most three (a control request behind its envelope), and a longer one is

@@ -116,6 +116,15 @@ struct RunArgs {
     /// connection. Frames above 64 KiB and below this are counted as oversized.
     #[arg(long)]
     max_frame: Option<usize>,
+    /// Serve the browser front end and its WebSocket here, e.g.
+    /// 127.0.0.1:8080 (off by default). An address other hosts can reach
+    /// needs --insecure: the page has no authentication.
+    #[arg(long, value_name = "ADDRESS")]
+    web: Option<std::net::SocketAddr>,
+    /// Where three.js is installed, laid out as the npm package `three`
+    /// (Debian's libjs-three, or node_modules/three).
+    #[arg(long, value_name = "DIR", default_value = hrrtcd::web::DEFAULT_THREE, requires = "web")]
+    web_three: PathBuf,
 }
 
 /// Whether a ZeroMQ endpoint accepts connections from other hosts: any TCP
@@ -232,6 +241,18 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
             clients,
             args.device_key.as_deref(),
         )?);
+    }
+    if let Some(listen) = args.web {
+        if !listen.ip().is_loopback() && !args.insecure {
+            anyhow::bail!(
+                "--web {listen} can be reached from other hosts, and the page has no \
+                 authentication: bind 127.0.0.1, or pass --insecure on a network you trust"
+            );
+        }
+        config.web = Some(hrrtcd::web::WebConfig {
+            listen,
+            three: args.web_three.clone(),
+        });
     }
     let e = &config.endpoints;
     let exposed: Vec<&str> = [&e.device, &e.publish, &e.control]

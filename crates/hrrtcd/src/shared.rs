@@ -92,6 +92,8 @@ pub struct Shared {
     /// The guards' counters of the three sockets (none for `ipc://` or
     /// `inproc://` endpoints), set once the sockets are bound.
     pub guards: Mutex<Vec<Arc<hrrtc_link::guard::Counters>>>,
+    /// The web gateway's counters (zeros without a gateway).
+    pub web: Arc<crate::web::Counters>,
 }
 
 impl Shared {
@@ -112,6 +114,7 @@ impl Shared {
             feedback_sent: AtomicU64::new(0),
             feedback_dropped: AtomicU64::new(0),
             guards: Mutex::default(),
+            web: Arc::default(),
         }
     }
 
@@ -212,6 +215,7 @@ impl Shared {
             dropped: device.dropped,
             scene: self.scene().map(|c| c.scene.name.clone()),
             connections: hrrtc_link::guard::total(lock(&self.guards).iter().map(|c| &**c)),
+            web: self.web.snapshot(),
             ..snap
         }
     }

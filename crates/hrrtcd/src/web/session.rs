@@ -1,0 +1,135 @@
+//! One WebSocket client. What it sends is checked before it goes on:
+//! device states must decode as the protocol's DeviceState and come from the
+//! tab that holds the device; control requests go to the daemon, whose reply
+//! comes back on topic `reply`. What it receives waits in its mailbox, and
+//! is written at most 60 times a second; a client that takes nothing for
+//! [`SEND_TIMEOUT`] is closed.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use futures_util::{SinkExt, StreamExt};
+use tokio::net::TcpStream;
+use tokio_tungstenite::tungstenite::protocol::{Role, WebSocketConfig};
+use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::WebSocketStream;
+
+use super::bridge::ControlRequest;
+use super::envelope::unwrap;
+use super::mailbox::Mailbox;
+use super::{Counters, Hub, FLUSH_EVERY, MAX_INBOUND, SEND_TIMEOUT};
+
+/// A tab that sent no device state for this long no longer holds the
+/// device, and another may take it.
+const DRIVER_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(1);
+
+pub async fn run(stream: TcpStream, rest: Vec<u8>, hub: Arc<Hub>, id: u64) {
+    let config = WebSocketConfig::default()
+        .max_message_size(Some(MAX_INBOUND))
+        .max_frame_size(Some(MAX_INBOUND))
+        .read_buffer_size(16 * 1024)
+        .write_buffer_size(0)
+        .max_write_buffer_size(4 * hrrtc_proto::MAX_FRAME_BYTES);
+    let ws = WebSocketStream::from_partially_read(stream, rest, Role::Server, Some(config)).await;
+    let mailbox = Arc::new(Mailbox::new(id, hub.counters.clone()));
+    crate::latest::lock(&hub.mailboxes).push(mailbox.clone());
+    Counters::add(&hub.counters.accepted);
+    Counters::add(&hub.counters.clients);
+    tracing::debug!(client = id, "web client connected");
+
+    let (mut sink, mut source) = ws.split();
+    let writer = async {
+        loop {
+            mailbox.notify.notified().await;
+            let started = Instant::now();
+            for message in mailbox.take() {
+                let sent =
+                    tokio::time::timeout(SEND_TIMEOUT, sink.send(Message::Binary(message.into())));
+                match sent.await {
+                    Ok(Ok(())) => {}
+                    Ok(Err(_)) => return,
+                    Err(_) => {
+                        tracing::info!(client = id, "web client takes nothing: closed");
+                        Counters::add(&hub.counters.closed);
+                        return;
+                    }
+                }
+            }
+            tokio::time::sleep_until((started + FLUSH_EVERY).into()).await;
+        }
+    };
+    let reader = async {
+        while let Some(message) = source.next().await {
+            match message {
+                Ok(Message::Binary(bytes)) => inbound(&hub, &mailbox, &bytes),
+                Ok(Message::Close(_)) => return,
+                Ok(Message::Ping(_) | Message::Pong(_) | Message::Frame(_)) => {}
+                Ok(Message::Text(_)) => {
+                    tracing::info!(client = id, "web client sent text: closed");
+                    Counters::add(&hub.counters.closed);
+                    return;
+                }
+                Err(e) => {
+                    tracing::info!(client = id, "web client closed: {e}");
+                    Counters::add(&hub.counters.closed);
+                    return;
+                }
+            }
+        }
+    };
+    tokio::select! {
+        () = writer => {}
+        () = reader => {}
+    }
+    crate::latest::lock(&hub.mailboxes).retain(|m| m.id != id);
+    hub.counters
+        .clients
+        .fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
+    let mut driver = crate::latest::lock(&hub.driver);
+    if driver.is_some_and(|(d, _)| d == id) {
+        *driver = None;
+    }
+    tracing::debug!(client = id, "web client gone");
+}
+
+/// Whether client `id` may drive: it holds the device, or nobody has for
+/// [`DRIVER_TIMEOUT`].
+fn take_the_device(hub: &Hub, id: u64) -> bool {
+    let mut driver = crate::latest::lock(&hub.driver);
+    let now = Instant::now();
+    match *driver {
+        Some((d, last)) if d != id && now.duration_since(last) < DRIVER_TIMEOUT => false,
+        _ => {
+            *driver = Some((id, now));
+            true
+        }
+    }
+}
+
+fn inbound(hub: &Hub, mailbox: &Arc<Mailbox>, message: &[u8]) {
+    let drop = || Counters::add(&hub.counters.dropped_in);
+    let Ok((topic, payload)) = unwrap(message) else {
+        return drop();
+    };
+    match topic {
+        "device" => {
+            let valid = hrrtc_proto::decode::<hrrtc_proto::DeviceState>(payload).is_ok();
+            if !(valid && take_the_device(hub, mailbox.id)) {
+                return drop();
+            }
+            if hub.devices.try_send(payload.to_vec()).is_err() {
+                drop();
+            }
+        }
+        "control" if payload.len() <= hrrtc_proto::MAX_FRAME_BYTES => {
+            let request = ControlRequest {
+                payload: payload.to_vec(),
+                reply_to: mailbox.clone(),
+            };
+            if hub.requests.try_send(request).is_err() {
+                drop();
+            }
+        }
+        _ => drop(),
+    }
+}

@@ -1,0 +1,301 @@
+//! The web gateway over real sockets: the page's files and nothing else,
+//! the protocol's streams and replies on the WebSocket, device states from
+//! a browser reaching the planner, and hostile or stalled clients refused,
+//! counted and kept to bounded memory while the daemon plans on.
+
+mod common;
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::time::Duration;
+
+use common::{wait_until, Control};
+use hrrtc_proto::{decode, encode, Command, Reply, Request, Response, Status};
+use hrrtcd::web::WebConfig;
+use hrrtcd::{Daemon, DaemonHandle};
+use tungstenite::Message;
+
+const THREE: &[u8] = b"export const REVISION = 'hrrtc-test';\n";
+
+fn daemon(
+    scene: Option<&str>,
+    start: bool,
+    max_nodes: Option<usize>,
+) -> (DaemonHandle, SocketAddr) {
+    common::logs();
+    let three = common::scratch("web-three");
+    std::fs::create_dir_all(three.join("build")).unwrap();
+    std::fs::write(three.join("build/three.module.js"), THREE).unwrap();
+    let mut config = common::config(scene, start);
+    config.web = Some(WebConfig {
+        listen: "127.0.0.1:0".parse().unwrap(),
+        three,
+    });
+    if let Some(n) = max_nodes {
+        config.max_nodes = n;
+    }
+    let d = Daemon::start(config).expect("daemon starts");
+    let web = d.web_address().expect("the gateway listens");
+    (d, web)
+}
+
+/// One HTTP exchange: the status code and the body.
+fn http(web: SocketAddr, request: &str) -> (u16, Vec<u8>) {
+    let mut s = TcpStream::connect(web).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    s.write_all(request.as_bytes()).unwrap();
+    let mut out = Vec::new();
+    let _ = s.read_to_end(&mut out);
+    let text = String::from_utf8_lossy(&out);
+    let code = text
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = match out.windows(4).position(|w| w == b"\r\n\r\n") {
+        Some(i) => out[i + 4..].to_vec(),
+        None => Vec::new(),
+    };
+    (code, body)
+}
+
+fn get(web: SocketAddr, path: &str) -> (u16, Vec<u8>) {
+    http(web, &format!("GET {path} HTTP/1.1\r\nHost: {web}\r\n\r\n"))
+}
+
+type Ws = tungstenite::WebSocket<TcpStream>;
+
+fn ws(web: SocketAddr) -> Ws {
+    let stream = TcpStream::connect(web).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    let (ws, _) = tungstenite::client(format!("ws://{web}/ws"), stream).expect("handshake");
+    ws
+}
+
+/// `str(topic) ++ payload`, as PROTOCOL.md section 15 lays it out.
+fn envelope(topic: &str, payload: &[u8]) -> Vec<u8> {
+    let mut out = rmp_serde::to_vec(topic).unwrap();
+    out.extend_from_slice(payload);
+    out
+}
+
+fn split(message: &[u8]) -> (String, Vec<u8>) {
+    let mut rest = message;
+    let topic: String = rmp_serde::decode::from_read(&mut rest).expect("a topic first");
+    (topic, rest.to_vec())
+}
+
+/// The next message on `topic`, skipping others.
+fn next_on(ws: &mut Ws, topic: &str) -> Vec<u8> {
+    for _ in 0..10_000 {
+        if let Message::Binary(b) = ws.read().expect("a message") {
+            let (t, payload) = split(&b);
+            if t == topic {
+                return payload;
+            }
+        }
+    }
+    panic!("no {topic} message");
+}
+
+fn request(ws: &mut Ws, id: u64, command: Command) -> Reply {
+    let payload = encode(&Request { id, command }).unwrap();
+    ws.send(Message::Binary(envelope("control", &payload).into()))
+        .unwrap();
+    let reply: Reply = decode(&next_on(ws, "reply")).unwrap();
+    assert_eq!(reply.id, Some(id));
+    reply
+}
+
+fn web_counters(control: &mut Control) -> hrrtc_proto::Web {
+    control.status().web
+}
+
+#[test]
+fn the_page_and_three_js_are_served_and_nothing_else() {
+    let (d, web) = daemon(Some("wall_hole"), false, None);
+    let (code, page) = get(web, "/");
+    assert_eq!(code, 200);
+    assert!(String::from_utf8_lossy(&page).contains("/app/main.js"));
+    for file in ["/app/main.js", "/app/roadmap.js", "/style.css"] {
+        let (code, body) = get(web, file);
+        assert_eq!(code, 200, "{file}");
+        assert!(!body.is_empty(), "{file}");
+    }
+    assert_eq!(
+        get(web, "/three/build/three.module.js"),
+        (200, THREE.to_vec())
+    );
+    // three.js's directory serves the listed files only.
+    for path in [
+        "/three/../../Cargo.toml",
+        "/three/build/../../../etc/passwd",
+        "/etc/passwd",
+        "/three/examples/jsm/controls/OrbitControls.js",
+    ] {
+        assert_eq!(get(web, path).0, 404, "{path}");
+    }
+    assert_eq!(http(web, "POST / HTTP/1.1\r\n\r\n").0, 405);
+    assert_eq!(http(web, "HELLO\r\n\r\n").0, 400);
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &d.endpoints().control);
+    assert_eq!(web_counters(&mut control).refused, 6);
+    d.stop();
+}
+
+#[test]
+fn a_websocket_client_sees_the_streams_asks_the_daemon_and_drives() {
+    // A scene the planner does not solve alone in the test's time.
+    let (d, web) = daemon(Some("narrow_tunnels"), true, None);
+    let mut ws = ws(web);
+    let status: Status = decode(&next_on(&mut ws, "status")).unwrap();
+    assert_eq!(status.scene.as_deref(), Some("narrow_tunnels"));
+    assert_eq!(status.web.clients, 1);
+    let reply = request(&mut ws, 7, Command::GetScene { first: 0 });
+    let Ok(Response::GetScene(scene)) = reply.outcome else {
+        panic!("{reply:?}")
+    };
+    assert_eq!(scene.name, "narrow_tunnels");
+    let start = scene.start.position;
+    // A refused request comes back as the daemon's own error reply.
+    let e = request(&mut ws, 8, Command::GetMesh { mesh: 9, chunk: 0 });
+    assert!(e.outcome.is_err());
+
+    // Device states from the page reach the planner: the link comes up and
+    // the operator's configurations are drawn.
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &d.endpoints().control);
+    let mut seq = 0;
+    let moved = wait_until(Duration::from_secs(20), || {
+        seq += 1;
+        let x = start[0] + 0.0002 * (seq % 100) as f64;
+        let state = common::device_state(seq, [x, start[1], start[2]]);
+        let frame = envelope("device", &encode(&state).unwrap());
+        ws.send(Message::Binary(frame.into())).unwrap();
+        std::thread::sleep(Duration::from_millis(4));
+        let s = control.status();
+        s.link == hrrtc_proto::Link::Up && s.sources.operator.drawn > 20
+    });
+    let s = control.status();
+    assert!(moved, "{s:?}");
+    assert!(s.web.device_states > 20);
+    assert!(s.device_states > 20);
+    // Feedback echoes the page's poses.
+    let fb: hrrtc_proto::Feedback = decode(&next_on(&mut ws, "feedback")).unwrap();
+    assert!(fb.pose.unwrap().position[0] >= start[0]);
+    d.stop();
+}
+
+#[test]
+fn hostile_websocket_input_is_refused_and_counted_and_planning_goes_on() {
+    let (d, web) = daemon(Some("narrow_tunnels"), true, None);
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &d.endpoints().control);
+
+    // Garbage inside a well-formed frame is dropped; the client stays.
+    let mut w = ws(web);
+    for garbage in [
+        &b"\x93\x01\x02\x03"[..],
+        b"\xa6device\xc1",
+        b"\xa4nope\x80",
+        b"",
+    ] {
+        w.send(Message::Binary(garbage.to_vec().into())).unwrap();
+    }
+    let reply = request(&mut w, 1, Command::GetStatus);
+    assert!(reply.outcome.is_ok());
+    assert_eq!(web_counters(&mut control).dropped_in, 4);
+
+    // A text frame, a frame with a reserved opcode, and a frame announcing
+    // a gigabyte close their connections, without the gigabyte being read.
+    let before = hrrtc_link::attack::rss();
+    let closed = |control: &mut Control| web_counters(control).closed;
+    w.send(Message::Text("hello".into())).unwrap();
+    assert!(wait_until(Duration::from_secs(5), || closed(&mut control) == 1));
+    for frame in [
+        vec![0x83u8, 0x80, 0, 0, 0, 0],
+        [
+            &[0x82u8, 0xff][..],
+            &(1u64 << 30).to_be_bytes(),
+            &[0, 0, 0, 0],
+        ]
+        .concat(),
+    ] {
+        let mut raw = ws(web);
+        let _ = raw.get_mut().write_all(&frame);
+        let _ = raw.get_mut().write_all(&[0u8; 4096]);
+    }
+    assert!(wait_until(Duration::from_secs(5), || closed(&mut control) == 3));
+    assert!(hrrtc_link::attack::rss() < before + (16 << 20));
+
+    // A page of another origin may not open the socket.
+    let (code, _) = http(
+        web,
+        &format!(
+            "GET /ws HTTP/1.1\r\nHost: {web}\r\nOrigin: http://evil.example\r\nUpgrade: websocket\r\n\
+             Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
+        ),
+    );
+    assert_eq!(code, 403);
+
+    // A thousand connections at once: the gateway keeps 64, refuses the
+    // rest at once, and serves the page again once they are gone.
+    let refused_before = web_counters(&mut control).refused;
+    let flood: Vec<TcpStream> = (0..1000)
+        .filter_map(|_| TcpStream::connect(web).ok())
+        .collect();
+    assert!(wait_until(Duration::from_secs(10), || {
+        web_counters(&mut control).refused >= refused_before + 900
+    }));
+    drop(flood);
+    assert!(wait_until(Duration::from_secs(10), || get(web, "/").0 == 200));
+
+    // WebSocket clients are capped too.
+    drop(w);
+    assert!(wait_until(Duration::from_secs(5), || web_counters(
+        &mut control
+    )
+    .clients
+        == 0));
+    let clients: Vec<Ws> = (0..hrrtcd::web::MAX_CLIENTS).map(|_| ws(web)).collect();
+    let extra = TcpStream::connect(web).unwrap();
+    assert!(tungstenite::client(format!("ws://{web}/ws"), extra).is_err());
+    drop(clients);
+
+    let s = control.status();
+    let later = wait_until(Duration::from_secs(5), || {
+        control.status().iterations > s.iterations
+    });
+    assert!(later, "the planner goes on");
+    d.stop();
+}
+
+#[test]
+fn clients_that_never_read_lose_messages_not_the_daemons_memory() {
+    // The node cap stops the roadmap, so the planner's memory stops too;
+    // what grows after that would be the gateway's.
+    let (d, web) = daemon(Some("narrow_tunnels"), true, Some(60_000));
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &d.endpoints().control);
+    let stalled: Vec<Ws> = (0..8).map(|_| ws(web)).collect();
+    assert!(wait_until(Duration::from_secs(60), || control
+        .status()
+        .roadmap_full));
+    let full = hrrtc_link::attack::rss();
+    let dropped = web_counters(&mut control).dropped_out;
+    // A second of status and feedback to each stalled client after the
+    // roadmap stopped.
+    let mut fresh = ws(web);
+    for _ in 0..20 {
+        let s: Status = decode(&next_on(&mut fresh, "status")).unwrap();
+        assert!(s.roadmap_full);
+    }
+    let w = web_counters(&mut control);
+    assert!(w.dropped_out > dropped, "{w:?}");
+    let grown = hrrtc_link::attack::rss().saturating_sub(full);
+    assert!(grown < 8 << 20, "grew {grown} bytes with 8 stalled clients");
+    drop(stalled);
+    d.stop();
+}

@@ -11,8 +11,15 @@ fn workspace() -> PathBuf {
 
 /// The Python packages the tests use: a protocol client (pyzmq, msgpack)
 /// the independent geometry re-check (python-fcl, numpy) and the browser
-/// tests (selenium, with Debian's chromium and chromium-driver).
-const PACKAGES: [&str; 5] = ["pyzmq", "msgpack", "python-fcl", "numpy", "selenium"];
+/// tests (selenium and pillow, with Debian's chromium and chromium-driver).
+const PACKAGES: [&str; 6] = [
+    "pyzmq",
+    "msgpack",
+    "python-fcl",
+    "numpy",
+    "selenium",
+    "pillow",
+];
 
 /// Python with [`PACKAGES`]: `$HRRTC_PYTHON` if set, else a virtual
 /// environment in `target/pyenv`, made once (with a lock file, so concurrent

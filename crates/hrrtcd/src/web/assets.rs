@@ -55,6 +55,11 @@ const OWN: &[(&str, &str, &[u8])] = &[
         include_bytes!("../../web/app/input.js"),
     ),
     ("/app/xr.js", JS, include_bytes!("../../web/app/xr.js")),
+    (
+        "/app/device.js",
+        JS,
+        include_bytes!("../../web/app/device.js"),
+    ),
 ];
 
 /// three.js's files the page imports, under `/three/`, as laid out in the

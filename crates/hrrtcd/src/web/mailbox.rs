@@ -79,15 +79,16 @@ impl Mailbox {
         self.notify.notify_one();
     }
 
-    /// Everything waiting, in the order a viewer wants it: replies first,
-    /// then the roadmap in order, the path, the status and the feedback.
+    /// Everything waiting, the small and newest first: replies, status,
+    /// path and feedback, then the roadmap in order, so that a client
+    /// behind on the roadmap still sees the status of now.
     pub fn take(&self) -> Vec<Vec<u8>> {
         let mut p = crate::latest::lock(&self.pending);
         let mut out: Vec<Vec<u8>> = p.replies.drain(..).collect();
-        out.extend(p.roadmap.drain(..));
-        out.extend(p.path.take());
         out.extend(p.status.take());
+        out.extend(p.path.take());
         out.extend(p.feedback.take());
+        out.extend(p.roadmap.drain(..));
         out
     }
 }
@@ -106,7 +107,9 @@ mod tests {
         }
         let out = m.take();
         assert_eq!(out.len(), ROADMAP_QUEUE + 1);
-        assert_eq!(out[0], (1000 - ROADMAP_QUEUE as u32).to_le_bytes());
+        // The newest status first, then the newest deltas in order.
+        assert_eq!(out[0], 999u32.to_le_bytes());
+        assert_eq!(out[1], (1000 - ROADMAP_QUEUE as u32).to_le_bytes());
         assert_eq!(out.last().unwrap(), &999u32.to_le_bytes());
         let dropped = counters.snapshot().dropped_out;
         assert_eq!(dropped, 999 + (1000 - ROADMAP_QUEUE as u64));

@@ -21,7 +21,6 @@ export class Mouse6D {
     this.position = new THREE.Vector3();
     this.orientation = new THREE.Quaternion();
     this.driving = false;
-    this.seq = 0;
     this.camera = camera;
     this.controls = controls;
     window.addEventListener('keydown', (e) => {
@@ -72,13 +71,5 @@ export class Mouse6D {
 
   pose() {
     return { position: this.position.toArray(), orientation: this.orientation.toArray() };
-  }
-
-  /// The protocol's DeviceState for the pose now (PROTOCOL.md section 6): a
-  /// 6D mouse has no force sensor and no collision response, so the part's
-  /// pose is the handle's and the force is zero.
-  deviceState() {
-    const pose = this.pose();
-    return { frame_id: 'scene', seq: this.seq++, t: performance.now() / 1000, pose, handle: pose, force: [0, 0, 0], torque: [0, 0, 0], contact: null, delta_p: null };
   }
 }

@@ -10,7 +10,7 @@ import { Hud } from './hud.js';
 import { Mouse6D } from './input.js';
 import { offerXr } from './xr.js';
 
-const DEVICE_PERIOD_MS = 10; // 100 Hz, the low end of the device rates
+const INPUT_PERIOD_MS = 10;
 
 const view = new SceneView(document.getElementById('view'));
 const roadmap = new RoadmapView(view.root);
@@ -19,7 +19,7 @@ const mouse = new Mouse6D(view.renderer.domElement, view.camera, view.controls);
 let xrPose = null;
 
 // What tests and curious people can read from the console.
-const page = { status: null, feedback: null, path: null, scene: null, errors: [], roadmap, mouse };
+const page = { status: null, feedback: null, path: null, scene: null, errors: [], view, roadmap, mouse };
 window.hrrtc = page;
 
 let loading = null;
@@ -72,6 +72,12 @@ const connection = new Connection(url, onMessage, async (up) => {
 });
 page.connection = connection;
 
+// The device states go out from a worker, at their own rate.
+const device = new Worker('/app/device.js', { type: 'module' });
+device.postMessage({ url });
+page.deviceStates = 0;
+device.onmessage = (e) => { page.deviceStates = e.data; };
+
 let last = performance.now();
 setInterval(() => {
   const now = performance.now();
@@ -79,10 +85,11 @@ setInterval(() => {
   last = now;
   if (xrPose) mouse.place(xrPose);
   hud.set('driving', mouse.driving ? 'yes' : 'no');
-  if (!mouse.driving || !view.info) return;
-  view.showHandle(mouse.pose());
-  connection.send('device', mouse.deviceState());
-}, DEVICE_PERIOD_MS);
+  if (!view.info) return;
+  const pose = mouse.driving ? mouse.pose() : null;
+  if (pose) view.showHandle(pose);
+  device.postMessage({ pose });
+}, INPUT_PERIOD_MS);
 
 let xrFrame = null;
 offerXr(document.getElementById('xr'), view, (pose) => {
@@ -90,8 +97,17 @@ offerXr(document.getElementById('xr'), view, (pose) => {
   mouse.driving = true;
 }).then((f) => { xrFrame = f || null; });
 
+// Frames: at most `?fps=` a second (60 by default). A software renderer
+// (no GPU, a remote desktop) spends long on a large roadmap, and a lower
+// rate leaves the machine to the planner and the page to its messages.
+const fps = Math.min(60, Math.max(1, Number(new URLSearchParams(location.search).get('fps')) || 60));
+let nextFrame = 0;
 view.renderer.setAnimationLoop(() => {
   if (xrFrame) xrFrame();
+  const now = performance.now();
+  if (now < nextFrame && !xrPose) return;
+  nextFrame = now + 1000 / fps - 2;
   roadmap.flush();
   view.render();
+  page.frames = (page.frames || 0) + 1;
 });

@@ -160,6 +160,26 @@ export class SceneView {
     this.path.visible = false;
   }
 
+  /// Where each obstacle lands on the screen: its bounding box's corners
+  /// projected, as {left, top, right, bottom} in CSS pixels.
+  obstacleRects() {
+    const canvas = this.renderer.domElement;
+    const rects = [];
+    for (const o of this.obstacles.children) {
+      if (o.isLineSegments) continue;
+      const box = new THREE.Box3().setFromObject(o);
+      const xs = [];
+      const ys = [];
+      for (const x of [box.min.x, box.max.x]) for (const y of [box.min.y, box.max.y]) for (const z of [box.min.z, box.max.z]) {
+        const p = new THREE.Vector3(x, y, z).project(this.camera);
+        xs.push(((p.x + 1) / 2) * canvas.clientWidth);
+        ys.push(((1 - p.y) / 2) * canvas.clientHeight);
+      }
+      rects.push({ name: o.name, left: Math.min(...xs), right: Math.max(...xs), top: Math.min(...ys), bottom: Math.max(...ys) });
+    }
+    return rects;
+  }
+
   resize() {
     const canvas = this.renderer.domElement;
     const [w, h] = [canvas.clientWidth, canvas.clientHeight];

@@ -4,7 +4,8 @@
 //! they would between two computers: device states one way, feedback the
 //! other, control requests on the third socket. The command shows the
 //! planner's progress on one line, stops when start and goal are connected,
-//! prints a summary and writes the path.
+//! prints a summary and writes the path. With `--view`, the daemon's web
+//! gateway serves the viewer too, and planning waits for a page.
 //!
 //! Exit codes: 0 solved, 2 not solved within the time limit, 1 on any error.
 
@@ -73,6 +74,9 @@ const CONTROL_TIMEOUT: Duration = Duration::from_secs(2);
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
         bail!("--time-limit must be a positive number of seconds");
+    }
+    if !(args.hold.is_finite() && args.hold >= 0.0 && args.view_wait.is_finite() && args.view_wait >= 0.0) {
+        bail!("--hold and --view-wait are seconds, 0 or more");
     }
     let scene =
         Scene::load(&args.scene).with_context(|| format!("loading {}", args.scene.display()))?;

@@ -1,9 +1,11 @@
 //! `hrrtcd`: the H-RRT-C planner daemon's command line. With no subcommand
 //! it runs the daemon until `shutdown`, SIGINT or SIGTERM, then writes the
 //! path and the run summary and exits 0; `hrrtcd bench` measures the
-//! device → feedback round trip and the planner's throughput.
+//! device → feedback round trip and the planner's throughput, `hrrtcd
+//! bench-web` what stalled browser tabs cost it.
 
 mod bench;
+mod bench_web;
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -34,6 +36,8 @@ enum Command {
     /// Measure device state → feedback latency over loopback and the
     /// planner's throughput with and without the network.
     Bench(bench::Args),
+    /// Measure what WebSocket clients that never read cost the planner.
+    BenchWeb(bench_web::Args),
 }
 
 #[derive(Args)]
@@ -151,6 +155,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(Command::Bench(args)) => bench::run(args),
+        Some(Command::BenchWeb(args)) => bench_web::run(args),
         None => run(cli.run),
     };
     match result {

@@ -75,7 +75,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
         bail!("--time-limit must be a positive number of seconds");
     }
-    if !(args.hold.is_finite() && args.hold >= 0.0 && args.view_wait.is_finite() && args.view_wait >= 0.0) {
+    if !(args.hold.is_finite()
+        && args.hold >= 0.0
+        && args.view_wait.is_finite()
+        && args.view_wait >= 0.0)
+    {
         bail!("--hold and --view-wait are seconds, 0 or more");
     }
     let scene =

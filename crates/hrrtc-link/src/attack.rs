@@ -93,14 +93,4 @@ pub fn subscription_flood(s: &mut TcpStream, size: usize, count: usize) -> Sent 
     sent
 }
 
-/// This process's resident set (bytes), from `/proc/self/status`.
-pub fn rss() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find_map(|l| l.strip_prefix("VmRSS:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        })
-        .map_or(0, |kb| kb * 1024)
-}
+pub use crate::process::rss;

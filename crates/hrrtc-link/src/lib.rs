@@ -29,6 +29,7 @@ pub mod droplog;
 pub mod guard;
 pub mod keys;
 pub mod logging;
+pub mod process;
 #[cfg(feature = "test-util")]
 pub mod pyenv;
 pub mod socket;

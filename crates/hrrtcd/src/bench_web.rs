@@ -88,29 +88,21 @@ fn one_run(args: &Args, clients: usize) -> anyhow::Result<Run> {
         .collect::<anyhow::Result<_>>()?;
     control.request(Command::Start)?;
     std::thread::sleep(Duration::from_secs(1));
-    let (before, rss_before, t0) = (status(&mut control)?, rss(), Instant::now());
+    let (before, rss_before, t0) = (
+        status(&mut control)?,
+        hrrtc_link::process::rss(),
+        Instant::now(),
+    );
     std::thread::sleep(Duration::from_secs_f64(args.seconds));
     let after = status(&mut control)?;
     let elapsed = t0.elapsed().as_secs_f64();
-    let grown = rss().saturating_sub(rss_before);
+    let grown = hrrtc_link::process::rss().saturating_sub(rss_before);
     daemon.stop();
     Ok(Run {
         rate: (after.iterations - before.iterations) as f64 / elapsed,
         grown,
         status: after,
     })
-}
-
-/// The process's resident memory (bytes), from /proc.
-fn rss() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find_map(|l| l.strip_prefix("VmRSS:"))
-                .and_then(|v| v.trim().trim_end_matches(" kB").trim().parse::<u64>().ok())
-        })
-        .map_or(0, |kb| kb * 1024)
 }
 
 fn mean_sd(x: &[f64]) -> (f64, f64) {

@@ -74,6 +74,15 @@ fn clip(s: &str) -> String {
     s.chars().take(MAX_TEXT_CHARS).collect()
 }
 
+/// A name on the wire: clipped, and never empty (the protocol's names are
+/// not; a scene file may leave one empty).
+fn name(s: &str, otherwise: impl FnOnce() -> String) -> String {
+    match clip(s.trim()) {
+        n if n.is_empty() => otherwise(),
+        n => n,
+    }
+}
+
 /// The scene's facts and its obstacles from `first` on, as many as fit in
 /// one reply (at least one, while any is left).
 pub fn scene_info(scene: &Scene, first: u64) -> SceneInfo {
@@ -81,7 +90,7 @@ pub fn scene_info(scene: &Scene, first: u64) -> SceneInfo {
     let part_triangles = scene.part_mesh.triangles.len();
     let (min, max) = (scene.space.min, scene.space.max);
     let mut info = SceneInfo {
-        name: clip(&scene.name),
+        name: name(&scene.name, || "scene".into()),
         description: clip(&scene.description),
         bounds: Bounds {
             min: [wide(min.x), wide(min.y), wide(min.z)],
@@ -105,7 +114,7 @@ pub fn scene_info(scene: &Scene, first: u64) -> SceneInfo {
             continue;
         }
         let obstacle = SceneObstacle {
-            name: clip(&o.name),
+            name: name(&o.name, || format!("obstacle {}", i + 1)),
             pose: pose_from_config(&o.pose),
             shape,
         };

@@ -239,6 +239,17 @@ fn hostile_websocket_input_is_refused_and_counted_and_planning_goes_on() {
         ),
     );
     assert_eq!(code, 403);
+    // Nor one that rebound its own name to the gateway's address.
+    let port = web.port();
+    let (code, _) = http(
+        web,
+        &format!(
+            "GET /ws HTTP/1.1\r\nHost: evil.example:{port}\r\nOrigin: http://evil.example:{port}\r\n\
+             Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\
+             Sec-WebSocket-Version: 13\r\n\r\n"
+        ),
+    );
+    assert_eq!(code, 403);
 
     // A thousand connections at once: the gateway keeps 64, refuses the
     // rest at once, and serves the page again once they are gone.

@@ -9,10 +9,11 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::Receiver;
 use hrrtc_link::guard::Security;
 use hrrtc_link::socket::{self, Guarded, SocketOptions};
-use hrrtc_proto::{decode_request, encode, ErrorCode, Reply, Topic};
+use hrrtc_proto::{ErrorCode, Topic};
 
 use super::envelope::wrap;
 use super::mailbox::{Kind, Mailbox};
+use super::session::refuse_request;
 use super::Hub;
 use crate::shared::Shared;
 use crate::{DaemonError, Endpoints};
@@ -150,21 +151,25 @@ impl Bridge {
     fn pass_control(&mut self) {
         if let Some((request, since)) = &self.in_flight {
             if socket::readable(&self.control, Duration::ZERO) {
-                if let Ok(Some(m)) = socket::recv(&self.control, 2) {
-                    if m.complete() && m.parts == 1 {
-                        request
-                            .reply_to
-                            .put(Kind::Reply, wrap(b"reply", &m.frames[0]));
-                    }
+                match socket::recv(&self.control, 2) {
+                    Ok(Some(m)) if m.complete() && m.parts == 1 => request
+                        .reply_to
+                        .put(Kind::Reply, wrap(b"reply", &m.frames[0])),
+                    _ => refuse_request(
+                        &request.reply_to,
+                        &request.payload,
+                        ErrorCode::Internal,
+                        "the daemon's reply was not one frame",
+                    ),
                 }
                 self.in_flight = None;
             } else if since.elapsed() >= CONTROL_TIMEOUT {
-                let id = decode_request(&request.payload).ok().map(|r| r.id);
-                let reply =
-                    Reply::error(id, ErrorCode::Internal, "the daemon did not answer in time");
-                if let Ok(bytes) = encode(&reply) {
-                    request.reply_to.put(Kind::Reply, wrap(b"reply", &bytes));
-                }
+                refuse_request(
+                    &request.reply_to,
+                    &request.payload,
+                    ErrorCode::Internal,
+                    "the daemon did not answer in time",
+                );
                 self.in_flight = None;
                 match socket::connect(
                     &self.ctx,
@@ -184,6 +189,12 @@ impl Bridge {
                 Err(e) => {
                     tracing::debug!("web: control request not sent: {e}");
                     super::Counters::add(&self.hub.counters.dropped_in);
+                    refuse_request(
+                        &request.reply_to,
+                        &request.payload,
+                        ErrorCode::Internal,
+                        "the gateway could not pass the request on",
+                    );
                 }
             }
         }

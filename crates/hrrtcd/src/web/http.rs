@@ -4,6 +4,7 @@
 //! counted as refused.
 
 use std::collections::HashMap;
+use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -11,7 +12,7 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::Semaphore;
 
-use super::{assets, session, Counters, Hub, MAX_CLIENTS, MAX_CONNECTIONS};
+use super::{assets, session, Counters, Hub, MAX_CONNECTIONS, SEND_TIMEOUT};
 use crate::shared::Shared;
 
 /// The largest request head (request line and headers).
@@ -20,6 +21,8 @@ const MAX_HEAD: usize = 8 * 1024;
 const HEAD_TIMEOUT: Duration = Duration::from_secs(5);
 /// How often the accept loop looks at the daemon's stop flag.
 const STOP_POLL: Duration = Duration::from_millis(100);
+/// The pause after a failed accept.
+const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
 
 pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, shared: Arc<Shared>) {
     let listener = match TcpListener::from_std(listener) {
@@ -37,6 +40,8 @@ pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, shared: Arc<S
             () = tokio::time::sleep(STOP_POLL) => continue,
         };
         let Ok((stream, _peer)) = accepted else {
+            // Out of file descriptors, say: try again a little later.
+            tokio::time::sleep(ACCEPT_BACKOFF).await;
             continue;
         };
         let Ok(slot) = slots.clone().try_acquire_owned() else {
@@ -72,23 +77,39 @@ impl Head {
     }
 }
 
+/// What a connection sent instead of a request head.
+enum NoHead {
+    /// Nothing: a browser's preconnect, a port scan. Not counted.
+    Nothing,
+    /// Something that is not a head within the limits.
+    Bad,
+}
+
 /// Reads up to the end of the head; returns it and what came after it.
-async fn read_head(stream: &mut TcpStream) -> Option<(Head, Vec<u8>)> {
+async fn read_head(stream: &mut TcpStream) -> Result<(Head, Vec<u8>), NoHead> {
     let mut buf = Vec::with_capacity(1024);
     let mut chunk = [0u8; 1024];
     let end = loop {
-        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
-            break i;
-        }
-        if buf.len() > MAX_HEAD {
-            return None;
-        }
-        let n = stream.read(&mut chunk).await.ok()?;
+        let n = stream.read(&mut chunk).await.map_err(|_| NoHead::Bad)?;
         if n == 0 {
-            return None;
+            return Err(if buf.is_empty() {
+                NoHead::Nothing
+            } else {
+                NoHead::Bad
+            });
         }
         buf.extend_from_slice(&chunk[..n]);
+        match buf.windows(4).position(|w| w == b"\r\n\r\n") {
+            Some(i) if i + 4 <= MAX_HEAD => break i,
+            Some(_) => return Err(NoHead::Bad),
+            None if buf.len() >= MAX_HEAD => return Err(NoHead::Bad),
+            None => {}
+        }
     };
+    parse_head(&buf, end).ok_or(NoHead::Bad)
+}
+
+fn parse_head(buf: &[u8], end: usize) -> Option<(Head, Vec<u8>)> {
     let text = std::str::from_utf8(&buf[..end]).ok()?;
     let mut lines = text.split("\r\n");
     let mut request = lines.next()?.split(' ');
@@ -112,15 +133,20 @@ async fn read_head(stream: &mut TcpStream) -> Option<(Head, Vec<u8>)> {
     ))
 }
 
+/// Sends a response and closes; a client that does not take it within
+/// [`SEND_TIMEOUT`] loses it, and its connection slot is free again.
 async fn respond(stream: &mut TcpStream, status: &str, content_type: &str, body: &[u8]) {
     let head = format!(
         "HTTP/1.1 {status}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\n\
          Cache-Control: no-cache\r\nX-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n",
         body.len()
     );
-    let _ = stream.write_all(head.as_bytes()).await;
-    let _ = stream.write_all(body).await;
-    let _ = stream.shutdown().await;
+    let send = async {
+        stream.write_all(head.as_bytes()).await?;
+        stream.write_all(body).await?;
+        stream.shutdown().await
+    };
+    let _ = tokio::time::timeout(SEND_TIMEOUT, send).await;
 }
 
 async fn refuse(stream: &mut TcpStream, counters: &Counters, status: &str, why: &str) {
@@ -134,32 +160,31 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, id: u64) {
         Counters::add(&hub.counters.refused);
         return;
     };
-    let Some((head, rest)) = head else {
-        return refuse(
-            &mut stream,
-            &hub.counters,
-            "400 Bad Request",
-            "not an HTTP request\n",
-        )
-        .await;
+    let (head, rest) = match head {
+        Ok(h) => h,
+        Err(NoHead::Nothing) => return,
+        Err(NoHead::Bad) => {
+            let why = "not an HTTP request within the limits\n";
+            return refuse(&mut stream, &hub.counters, "400 Bad Request", why).await;
+        }
     };
     if head.method != "GET" {
-        return refuse(
-            &mut stream,
-            &hub.counters,
-            "405 Method Not Allowed",
-            "GET only\n",
-        )
-        .await;
+        let why = "GET only\n";
+        return refuse(&mut stream, &hub.counters, "405 Method Not Allowed", why).await;
     }
-    if head.path == "/ws" {
-        return upgrade(stream, head, rest, hub, id).await;
+    let (path, query) = head.path.split_once('?').unwrap_or((&head.path, ""));
+    if path == "/ws" {
+        // `?streams=none`: a client that only sends (the page's device
+        // worker) gets its replies and no stream.
+        let streams = query != "streams=none";
+        return upgrade(stream, head, rest, hub, id, streams).await;
     }
-    match assets::lookup(&head.path, &hub.three) {
+    match assets::lookup(path, &hub.three) {
         Some((content_type, body)) => respond(&mut stream, "200 OK", content_type, &body).await,
         None => {
-            let why = if head.path.starts_with("/three/") {
-                "three.js is not installed where the daemon looks: apt install libjs-three, or npm install three and pass --web-three\n"
+            let why = if path.starts_with("/three/") {
+                "three.js is not installed where the daemon looks: apt install libjs-three, \
+                 or npm install three and pass --web-three\n"
             } else {
                 "no such file\n"
             };
@@ -168,47 +193,65 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, id: u64) {
     }
 }
 
+/// Whether `host` (a Host header) names this gateway: `localhost` or a
+/// loopback address with its port, its own address, or, when it listens on
+/// every interface, any IP address with its port. Never another name: a
+/// page whose name was rebound to this address (DNS rebinding) names
+/// itself.
+fn own_host(host: &str, listen: SocketAddr) -> bool {
+    let Some((name, port)) = host.rsplit_once(':') else {
+        return false;
+    };
+    if port != listen.port().to_string() {
+        return false;
+    }
+    let name = name.trim_start_matches('[').trim_end_matches(']');
+    if name == "localhost" {
+        return true;
+    }
+    match name.parse::<IpAddr>() {
+        Ok(ip) => ip.is_loopback() || ip == listen.ip() || listen.ip().is_unspecified(),
+        Err(_) => false,
+    }
+}
+
 /// The WebSocket handshake (RFC 6455 section 4.2), for pages of this
-/// origin only: another site's page in the same browser may not drive the
-/// daemon.
-async fn upgrade(mut stream: TcpStream, head: Head, rest: Vec<u8>, hub: Arc<Hub>, id: u64) {
+/// gateway only: another site's page in the same browser, or one that
+/// rebound its name to this address, may not drive the daemon.
+async fn upgrade(
+    mut stream: TcpStream,
+    head: Head,
+    rest: Vec<u8>,
+    hub: Arc<Hub>,
+    id: u64,
+    streams: bool,
+) {
     let key = head.header("sec-websocket-key");
     let websocket = head.has_token("connection", "upgrade")
         && head.has_token("upgrade", "websocket")
         && head.header("sec-websocket-version") == Some("13");
     let (Some(key), true) = (key, websocket) else {
-        return refuse(
-            &mut stream,
-            &hub.counters,
-            "400 Bad Request",
-            "not a WebSocket upgrade\n",
-        )
-        .await;
+        let why = "not a WebSocket upgrade\n";
+        return refuse(&mut stream, &hub.counters, "400 Bad Request", why).await;
     };
+    let host = head.header("host").unwrap_or("");
+    if !own_host(host, hub.listen) {
+        let why = "not this gateway's host\n";
+        return refuse(&mut stream, &hub.counters, "403 Forbidden", why).await;
+    }
+    // Browsers always send Origin; a program that sends none is no page.
     if let Some(origin) = head.header("origin") {
-        let host = head.header("host").unwrap_or("");
-        let own = ["http://", "https://"]
-            .iter()
-            .any(|scheme| origin.strip_prefix(scheme) == Some(host));
-        if !own {
-            return refuse(
-                &mut stream,
-                &hub.counters,
-                "403 Forbidden",
-                "a page of another origin\n",
-            )
-            .await;
+        if origin.strip_prefix("http://") != Some(host) {
+            let why = "a page of another origin\n";
+            return refuse(&mut stream, &hub.counters, "403 Forbidden", why).await;
         }
     }
-    if crate::latest::lock(&hub.mailboxes).len() >= MAX_CLIENTS {
-        return refuse(
-            &mut stream,
-            &hub.counters,
-            "503 Service Unavailable",
-            "too many clients\n",
-        )
-        .await;
-    }
+    // The client's place is taken before any await, so the cap holds
+    // however many upgrades arrive at once.
+    let Ok(place) = hub.places.clone().try_acquire_owned() else {
+        let why = "too many clients\n";
+        return refuse(&mut stream, &hub.counters, "503 Service Unavailable", why).await;
+    };
     let accept = tokio_tungstenite::tungstenite::handshake::derive_accept_key(key.as_bytes());
     let response = format!(
         "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
@@ -217,5 +260,30 @@ async fn upgrade(mut stream: TcpStream, head: Head, rest: Vec<u8>, hub: Arc<Hub>
     if stream.write_all(response.as_bytes()).await.is_err() {
         return;
     }
-    session::run(stream, rest, hub, id).await;
+    session::run(stream, rest, hub, id, streams, place).await;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::own_host;
+
+    #[test]
+    fn only_this_gateways_own_names_are_its_host() {
+        let loopback = "127.0.0.1:8080".parse().unwrap();
+        for host in ["127.0.0.1:8080", "localhost:8080", "[::1]:8080"] {
+            assert!(own_host(host, loopback), "{host}");
+        }
+        for host in [
+            "evil.example:8080",
+            "127.0.0.1:8081",
+            "localhost",
+            "10.0.0.2:8080",
+            "",
+        ] {
+            assert!(!own_host(host, loopback), "{host}");
+        }
+        let every = "0.0.0.0:8080".parse().unwrap();
+        assert!(own_host("10.0.0.2:8080", every));
+        assert!(!own_host("evil.example:8080", every));
+    }
 }

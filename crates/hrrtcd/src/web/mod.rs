@@ -103,6 +103,10 @@ pub(crate) struct Hub {
     /// holds the device without sending.
     pub driver: Mutex<Option<(u64, std::time::Instant)>>,
     pub three: PathBuf,
+    /// Where the gateway listens: the only host its pages may name.
+    pub listen: SocketAddr,
+    /// One permit per WebSocket client, [`MAX_CLIENTS`] in all.
+    pub places: Arc<tokio::sync::Semaphore>,
 }
 
 /// A running gateway: its address, and its threads to join.
@@ -143,6 +147,8 @@ impl Gateway {
             requests,
             driver: Mutex::default(),
             three: config.three.clone(),
+            listen: address,
+            places: Arc::new(tokio::sync::Semaphore::new(MAX_CLIENTS)),
         });
         let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
             std::thread::Builder::new()

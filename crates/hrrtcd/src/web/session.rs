@@ -1,29 +1,62 @@
 //! One WebSocket client. What it sends is checked before it goes on:
 //! device states must decode as the protocol's DeviceState and come from the
 //! tab that holds the device; control requests go to the daemon, whose reply
-//! comes back on topic `reply`. What it receives waits in its mailbox, and
-//! is written at most 60 times a second; a client that takes nothing for
-//! [`SEND_TIMEOUT`] is closed.
+//! comes back on topic `reply` (an error reply when the gateway cannot pass
+//! a request on). What it receives waits in its mailbox, and is written at
+//! most 60 times a second; a client that takes nothing for [`SEND_TIMEOUT`]
+//! is closed.
 
 use std::sync::Arc;
 use std::time::Instant;
 
 use futures_util::{SinkExt, StreamExt};
+use hrrtc_proto::{decode_request, encode, ErrorCode, Reply};
 use tokio::net::TcpStream;
+use tokio::sync::OwnedSemaphorePermit;
 use tokio_tungstenite::tungstenite::protocol::{Role, WebSocketConfig};
-use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::tungstenite::{Error, Message};
 use tokio_tungstenite::WebSocketStream;
 
 use super::bridge::ControlRequest;
-use super::envelope::unwrap;
-use super::mailbox::Mailbox;
+use super::envelope::{unwrap, wrap};
+use super::mailbox::{Kind, Mailbox};
 use super::{Counters, Hub, FLUSH_EVERY, MAX_INBOUND, SEND_TIMEOUT};
 
 /// A tab that sent no device state for this long no longer holds the
 /// device, and another may take it.
 const DRIVER_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(1);
 
-pub async fn run(stream: TcpStream, rest: Vec<u8>, hub: Arc<Hub>, id: u64) {
+/// A client's place in the gateway, given back however the session ends
+/// (closed, failed, or dropped with the runtime).
+struct Place {
+    hub: Arc<Hub>,
+    id: u64,
+    _permit: OwnedSemaphorePermit,
+}
+
+impl Drop for Place {
+    fn drop(&mut self) {
+        crate::latest::lock(&self.hub.mailboxes).retain(|m| m.id != self.id);
+        self.hub
+            .counters
+            .clients
+            .fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
+        let mut driver = crate::latest::lock(&self.hub.driver);
+        if driver.is_some_and(|(d, _)| d == self.id) {
+            *driver = None;
+        }
+        tracing::debug!(client = self.id, "web client gone");
+    }
+}
+
+pub async fn run(
+    stream: TcpStream,
+    rest: Vec<u8>,
+    hub: Arc<Hub>,
+    id: u64,
+    streams: bool,
+    permit: OwnedSemaphorePermit,
+) {
     let config = WebSocketConfig::default()
         .max_message_size(Some(MAX_INBOUND))
         .max_frame_size(Some(MAX_INBOUND))
@@ -32,10 +65,17 @@ pub async fn run(stream: TcpStream, rest: Vec<u8>, hub: Arc<Hub>, id: u64) {
         .max_write_buffer_size(4 * hrrtc_proto::MAX_FRAME_BYTES);
     let ws = WebSocketStream::from_partially_read(stream, rest, Role::Server, Some(config)).await;
     let mailbox = Arc::new(Mailbox::new(id, hub.counters.clone()));
-    crate::latest::lock(&hub.mailboxes).push(mailbox.clone());
     Counters::add(&hub.counters.accepted);
     Counters::add(&hub.counters.clients);
-    tracing::debug!(client = id, "web client connected");
+    if streams {
+        crate::latest::lock(&hub.mailboxes).push(mailbox.clone());
+    }
+    let _place = Place {
+        hub: hub.clone(),
+        id,
+        _permit: permit,
+    };
+    tracing::debug!(client = id, streams, "web client connected");
 
     let (mut sink, mut source) = ws.split();
     let writer = async {
@@ -69,11 +109,19 @@ pub async fn run(stream: TcpStream, rest: Vec<u8>, hub: Arc<Hub>, id: u64) {
                     Counters::add(&hub.counters.closed);
                     return;
                 }
-                Err(e) => {
+                // Broken or oversized frames break the rules; a tab that
+                // went away without a close does not.
+                Err(
+                    e @ (Error::Capacity(_)
+                    | Error::Protocol(_)
+                    | Error::Utf8(_)
+                    | Error::AttackAttempt),
+                ) => {
                     tracing::info!(client = id, "web client closed: {e}");
                     Counters::add(&hub.counters.closed);
                     return;
                 }
+                Err(_) => return,
             }
         }
     };
@@ -81,15 +129,6 @@ pub async fn run(stream: TcpStream, rest: Vec<u8>, hub: Arc<Hub>, id: u64) {
         () = writer => {}
         () = reader => {}
     }
-    crate::latest::lock(&hub.mailboxes).retain(|m| m.id != id);
-    hub.counters
-        .clients
-        .fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
-    let mut driver = crate::latest::lock(&hub.driver);
-    if driver.is_some_and(|(d, _)| d == id) {
-        *driver = None;
-    }
-    tracing::debug!(client = id, "web client gone");
 }
 
 /// Whether client `id` may drive: it holds the device, or nobody has for
@@ -103,6 +142,14 @@ fn take_the_device(hub: &Hub, id: u64) -> bool {
             *driver = Some((id, now));
             true
         }
+    }
+}
+
+/// An error reply to `request`, in its client's mailbox.
+pub fn refuse_request(mailbox: &Mailbox, request: &[u8], code: ErrorCode, why: &str) {
+    let id = decode_request(request).ok().map(|r| r.id);
+    if let Ok(bytes) = encode(&Reply::error(id, code, why)) {
+        mailbox.put(Kind::Reply, wrap(b"reply", &bytes));
     }
 }
 
@@ -121,13 +168,29 @@ fn inbound(hub: &Hub, mailbox: &Arc<Mailbox>, message: &[u8]) {
                 drop();
             }
         }
-        "control" if payload.len() <= hrrtc_proto::MAX_FRAME_BYTES => {
+        "control" if payload.len() > hrrtc_proto::MAX_FRAME_BYTES => {
+            drop();
+            refuse_request(
+                mailbox,
+                &[],
+                ErrorCode::BadRequest,
+                "a request is at most 64 KiB",
+            );
+        }
+        "control" => {
             let request = ControlRequest {
                 payload: payload.to_vec(),
                 reply_to: mailbox.clone(),
             };
-            if hub.requests.try_send(request).is_err() {
+            if let Err(e) = hub.requests.try_send(request) {
                 drop();
+                let r = e.into_inner();
+                refuse_request(
+                    mailbox,
+                    &r.payload,
+                    ErrorCode::Internal,
+                    "the gateway is busy: ask again",
+                );
             }
         }
         _ => drop(),

@@ -23,7 +23,9 @@ export class Mouse6D {
     this.driving = false;
     this.camera = camera;
     this.controls = controls;
+    this.fine = false;
     window.addEventListener('keydown', (e) => {
+      this.fine = e.altKey;
       const k = e.key.toLowerCase();
       if (k === 'escape') { this.driving = false; this.held.clear(); return; }
       if (k in MOVE || k in TURNS) {
@@ -32,7 +34,10 @@ export class Mouse6D {
         e.preventDefault();
       }
     });
-    window.addEventListener('keyup', (e) => this.held.delete(e.key.toLowerCase()));
+    window.addEventListener('keyup', (e) => {
+      this.fine = e.altKey;
+      this.held.delete(e.key.toLowerCase());
+    });
     window.addEventListener('blur', () => this.held.clear());
     // Shift-drag moves the part in the view plane; without shift the mouse
     // turns the camera.
@@ -55,8 +60,8 @@ export class Mouse6D {
   }
 
   /// Moves by what the held keys say over `dt` seconds.
-  step(dt, fine) {
-    const scale = fine ? FINE : 1;
+  step(dt) {
+    const scale = this.fine ? FINE : 1;
     for (const k of this.held) {
       if (k in MOVE) {
         const [axis, sign] = MOVE[k];

@@ -23,7 +23,9 @@ const page = { status: null, feedback: null, path: null, scene: null, errors: []
 window.hrrtc = page;
 
 let loading = null;
+let lastTry = -Infinity;
 async function loadScene() {
+  lastTry = performance.now();
   try {
     page.scene = await view.load(connection);
     mouse.place(view.info.start);
@@ -40,7 +42,10 @@ function onMessage(topic, msg) {
     case 'status':
       page.status = msg;
       hud.status(msg);
-      if (msg.scene && (!view.info || view.info.name !== msg.scene) && !loading) loading = loadScene();
+      // A scene that would not load is asked for again every 5 s at most.
+      if (msg.scene && (!view.info || view.info.name !== msg.scene) && !loading && performance.now() - lastTry > 5000) {
+        loading = loadScene();
+      }
       break;
     case 'feedback':
       page.feedback = msg;
@@ -74,14 +79,15 @@ page.connection = connection;
 
 // The device states go out from a worker, at their own rate.
 const device = new Worker('/app/device.js', { type: 'module' });
-device.postMessage({ url });
+// The worker only sends: it asks for no stream.
+device.postMessage({ url: `${url}?streams=none` });
 page.deviceStates = 0;
 device.onmessage = (e) => { page.deviceStates = e.data; };
 
 let last = performance.now();
 setInterval(() => {
   const now = performance.now();
-  mouse.step((now - last) / 1000, false);
+  mouse.step((now - last) / 1000);
   last = now;
   if (xrPose) mouse.place(xrPose);
   hud.set('driving', mouse.driving ? 'yes' : 'no');

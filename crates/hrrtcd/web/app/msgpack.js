@@ -1,9 +1,15 @@
 // MessagePack, as much as the hrrtc protocol uses: maps with string keys,
-// arrays, strings, integers, float 32 and 64, booleans and nil.
+// arrays, strings, integers, float 32 and 64, booleans and nil. JavaScript
+// has one number type, so the encoder writes the protocol's integer fields
+// (INTEGER_KEYS) as integers and every other number as float 64, as
+// PROTOCOL.md section 2 asks of senders.
 // `decodeAll` reads values laid back to back, as a gateway message is: the
 // topic, then the message.
 
 const utf8 = new TextEncoder();
+
+/// The protocol's u16 and u64 fields; a number anywhere else is a real.
+const INTEGER_KEYS = new Set(['v', 'seq', 'id', 'first', 'mesh', 'chunk', 'device_seq', 'first_node']);
 const fromUtf8 = new TextDecoder('utf-8', { fatal: true });
 
 class Writer {
@@ -29,22 +35,25 @@ class Writer {
     else if (n < 65536) { this.byte(codes[1]); this.u16(n); }
     else { this.byte(codes[2]); this.u32(n); }
   }
-  value(v) {
+  value(v, integer = false) {
     if (v === null || v === undefined) this.byte(0xc0);
     else if (v === true) this.byte(0xc3);
     else if (v === false) this.byte(0xc2);
-    else if (typeof v === 'number') this.number(v);
+    else if (typeof v === 'number') {
+      if (integer) this.number(v);
+      else this.float(v);
+    }
     else if (typeof v === 'string') {
       const b = utf8.encode(v);
       this.head(0xa0, 31, [0xd9, 0xda, 0xdb], b.length);
       this.bytes(b);
     } else if (Array.isArray(v)) {
       this.head(0x90, 15, [undefined, 0xdc, 0xdd], v.length);
-      for (const x of v) this.value(x);
+      for (const x of v) this.value(x, integer);
     } else {
       const keys = Object.keys(v).filter((k) => v[k] !== undefined);
       this.head(0x80, 15, [undefined, 0xde, 0xdf], keys.length);
-      for (const k of keys) { this.value(k); this.value(v[k]); }
+      for (const k of keys) { this.value(k); this.value(v[k], INTEGER_KEYS.has(k)); }
     }
   }
   number(x) {
@@ -58,8 +67,11 @@ class Writer {
       if (x >= -32) this.byte(x & 0xff);
       else { this.byte(0xd2); this.room(4); this.view.setInt32(this.len, x); this.len += 4; }
     } else {
-      this.byte(0xcb); this.room(8); this.view.setFloat64(this.len, x); this.len += 8;
+      this.float(x);
     }
+  }
+  float(x) {
+    this.byte(0xcb); this.room(8); this.view.setFloat64(this.len, x); this.len += 8;
   }
 }
 

@@ -50,6 +50,8 @@ export class RoadmapView {
     if (d.first_node === 0) this.clear();
     d.nodes.forEach((n, i) => {
       const source = d.sources ? d.sources[i] : null;
+      // Beyond what can be drawn, nodes are counted, not kept.
+      if (this.nodes.size >= MAX_EDGES + 1) return;
       this.nodes.set(d.first_node + i, [n.position[0], n.position[1], n.position[2], source]);
       this.bySource[source || 'unknown'] = (this.bySource[source || 'unknown'] || 0) + 1;
     });

@@ -68,10 +68,12 @@ export class SceneView {
     this.root.add(this.contact);
     this.ellipse = new THREE.LineLoop(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: COLORS.ellipse }));
     this.ellipse.visible = false;
+    this.ellipse.frustumCulled = false;
     this.root.add(this.ellipse);
     // The path is drawn over everything: it is what the planner found.
     this.path = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: COLORS.path, depthTest: false }));
     this.path.renderOrder = 2;
+    this.path.frustumCulled = false;
     this.path.visible = false;
     this.root.add(this.path);
     this.part = null;
@@ -87,6 +89,7 @@ export class SceneView {
       const page = await connection.request('get_scene', { first: obstacles.length });
       obstacles.push(...page.obstacles);
     }
+    this.obstacles.traverse((o) => { if (o.geometry) o.geometry.dispose(); });
     while (this.obstacles.children.length) this.obstacles.remove(this.obstacles.children[0]);
     const material = new THREE.MeshStandardMaterial({ color: COLORS.obstacle, roughness: 0.8, side: THREE.DoubleSide });
     for (const o of obstacles) {
@@ -183,7 +186,8 @@ export class SceneView {
   resize() {
     const canvas = this.renderer.domElement;
     const [w, h] = [canvas.clientWidth, canvas.clientHeight];
-    if (canvas.width !== w * window.devicePixelRatio || canvas.height !== h * window.devicePixelRatio) {
+    const dpr = window.devicePixelRatio;
+    if (canvas.width !== Math.floor(w * dpr) || canvas.height !== Math.floor(h * dpr)) {
       this.renderer.setSize(w, h, false);
       this.camera.aspect = w / h;
       this.camera.updateProjectionMatrix();

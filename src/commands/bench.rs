@@ -55,6 +55,11 @@ pub struct Args {
     /// run at a time; rows the daemon cannot express are left out.
     #[arg(long)]
     realtime: bool,
+    /// Planner iterations per 1 ms tick of operator time (lockstep): 10 is
+    /// 10,000 a second, a rate the daemon sustains; 1 is a planner ten
+    /// times slower.
+    #[arg(long, default_value_t = lockstep::ITERATIONS_PER_TICK)]
+    iterations_per_tick: u32,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -120,6 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     seed,
                     cap,
                     keep_first_plane: row.keep_first_plane,
+                    iterations_per_tick: args.iterations_per_tick,
                 };
                 let outcome = if args.realtime {
                     let file = args.scenes.join(format!("{}.toml", row.scene));
@@ -170,6 +176,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Table::Ablation => "ablation",
         Table::Meshes => "meshes",
         Table::Smoke => "smoke",
+        Table::OperatorAlone => "operator_alone",
+        Table::Person => "person",
     };
     let (name, title) = if args.realtime {
         let name = format!("{table_name}_realtime");
@@ -180,10 +188,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         let title = format!(
             "{table_name}: {} seeds, cap {cap} s, {} planner iterations per 1 ms tick",
-            seeds,
-            lockstep::ITERATIONS_PER_TICK
+            seeds, args.iterations_per_tick
         );
-        (table_name.to_string(), title)
+        let name = if args.iterations_per_tick == lockstep::ITERATIONS_PER_TICK {
+            table_name.to_string()
+        } else {
+            format!("{table_name}_{}it", args.iterations_per_tick)
+        };
+        (name, title)
     };
     println!("{}", report::table(&title, &table, &summaries, cap));
     std::fs::create_dir_all(&args.out)

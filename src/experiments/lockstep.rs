@@ -12,7 +12,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use hrrtc_arm::operator::{BackAndForth, RouteParams};
+use hrrtc_arm::operator::{BackAndForth, PersonOperator, PersonParams, RouteParams};
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::haptic_sampling::EllipseParams;
 use hrrtc_core::operator::{
@@ -23,6 +23,8 @@ use hrrtc_core::planner::{
     SourceCounters,
 };
 use hrrtc_core::scene::Scene;
+use hrrtc_core::validation::Validator;
+use hrrtc_core::Real;
 
 /// Planner iterations per 1 ms servo tick: 10,000 iterations per second of
 /// operator time. The interactive planner runs 20,000–60,000 iterations per
@@ -38,10 +40,47 @@ pub const TICK: f64 = 0.001;
 pub enum Operator {
     /// No operator: an automatic planner alone.
     None,
-    /// The route operator on the haptic arm (force feedback).
+    /// The oracle: the route operator (the scene's verified route, errors
+    /// that shrink when stuck) on the haptic arm (force feedback).
     Haptic,
-    /// The route operator on a non-actuated 6D mouse (no feedback).
+    /// The oracle on a non-actuated 6D mouse (no feedback, no collision
+    /// response).
     Mouse,
+    /// The simulated person ([`hrrtc_arm::operator::PersonOperator`]) on
+    /// the haptic arm.
+    Person,
+    /// The simulated person on the 6D mouse.
+    PersonMouse,
+}
+
+impl Operator {
+    /// Whether the device renders contact forces.
+    pub fn feedback(self) -> bool {
+        matches!(self, Operator::Haptic | Operator::Person)
+    }
+
+    /// The simulated operator for `scene`, drawn from `seed`.
+    pub fn make(self, scene: &Scene, seed: u64) -> Option<Box<dyn hrrtc_arm::operator::Operator>> {
+        let route = if scene.route.is_empty() {
+            vec![scene.start, scene.goal]
+        } else {
+            scene.route.clone()
+        };
+        match self {
+            Operator::None => None,
+            Operator::Haptic | Operator::Mouse => Some(Box::new(BackAndForth::new(
+                route,
+                scene.space.radius,
+                RouteParams::default(),
+                seed,
+            ))),
+            Operator::Person | Operator::PersonMouse => Some(Box::new(PersonOperator::new(
+                route,
+                PersonParams::default(),
+                seed,
+            ))),
+        }
+    }
 }
 
 /// Which planner grows the roadmap.
@@ -50,6 +89,9 @@ pub enum PlannerKind {
     Rrt,
     BiRrt,
     Interactive(InteractiveSettings),
+    /// No planner: the operator's own part trajectory, checked edge by edge
+    /// as the planner checks edges, solves when it joins start to goal.
+    Trajectory,
 }
 
 #[derive(Clone)]
@@ -64,6 +106,9 @@ pub struct RunConfig {
     pub cap: f64,
     /// The paper's contact rule (see `scenarios::Row`).
     pub keep_first_plane: bool,
+    /// Planner iterations per 1 ms servo tick ([`ITERATIONS_PER_TICK`]
+    /// by default).
+    pub iterations_per_tick: u32,
 }
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -86,6 +131,15 @@ pub struct RunResult {
     /// shortcutting) from each source: start, goal, random, operator,
     /// contact. Empty when unsolved.
     pub path_sources: std::collections::BTreeMap<String, usize>,
+    /// Where the part was when the run ended: its route progress, the
+    /// fraction of the route's poses it had come within reach of (a pose
+    /// counts once the part came within 2 cm of it, in order).
+    pub route_reached: f64,
+    /// For trajectory runs: how far the part's own trajectory stayed valid
+    /// (s of operator time), and whether it broke (an edge the planner
+    /// would refuse).
+    pub trajectory_valid_s: f64,
+    pub trajectory_broken: bool,
 }
 
 /// How many of `sources` are of each kind.
@@ -115,8 +169,72 @@ impl AnyPlanner {
     }
 }
 
+/// Route progress of `part`: advances `reached` while the part comes within
+/// 2 cm of the next route pose.
+fn track_route(scene: &Scene, part: &hrrtc_core::Config, reached: &mut usize) {
+    while let Some(q) = scene.route.get(*reached) {
+        if (q.translation.vector - part.translation.vector).norm() > 0.02 {
+            break;
+        }
+        *reached += 1;
+    }
+}
+
+fn route_fraction(scene: &Scene, reached: usize) -> f64 {
+    reached as f64 / scene.route.len().max(1) as f64
+}
+
+/// The operator alone: the part's trajectory, each tick's motion checked as
+/// the planner checks an edge, until it breaks, joins the goal (a valid
+/// edge no longer than the planner's extension) or the cap.
+fn run_trajectory(cfg: &RunConfig) -> anyhow::Result<RunResult> {
+    let scene = cfg.scene.clone();
+    let settings = PlannerSettings::for_scene(&scene);
+    let validator = Validator::for_scene(&scene, settings.resolution);
+    let reach = settings.range.unwrap_or(Real::INFINITY);
+    let mut device = Device::new(cfg)?;
+    let cpu = CpuClock::start();
+    let ticks = (cfg.cap / TICK).round() as u64;
+    let mut result = RunResult::default();
+    let mut last = scene.start;
+    let mut reached = 0;
+    let mut t = 0;
+    while t < ticks {
+        device.tick();
+        t += 1;
+        let part = device.proxy;
+        track_route(&scene, &part, &mut reached);
+        if !result.trajectory_broken {
+            if validator.edge_is_valid(&last, &part) {
+                last = part;
+                result.trajectory_valid_s = t as f64 * TICK;
+            } else {
+                result.trajectory_broken = true;
+            }
+        }
+        // Joining the goal, checked every 10 ms.
+        if !result.trajectory_broken && t % 10 == 0 {
+            let d = scene.space.distance(&part, &scene.goal);
+            if d <= reach && validator.edge_is_valid(&part, &scene.goal) {
+                result.solved = true;
+                break;
+            }
+        }
+    }
+    result.time_s = t as f64 * TICK;
+    result.route_reached = route_fraction(&scene, reached);
+    result.contact_fraction = device.in_contact as f64 / t.max(1) as f64;
+    result.route_done = device.operator.finished();
+    result.collision_checks = validator.checks();
+    result.cpu_s = cpu.seconds();
+    Ok(result)
+}
+
 /// Runs one experiment to a solution or to the cap.
 pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
+    if matches!(cfg.planner, PlannerKind::Trajectory) {
+        return run_trajectory(cfg);
+    }
     let scene = cfg.scene.clone();
     let settings = PlannerSettings {
         seed: cfg.seed,
@@ -133,34 +251,38 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
             settings,
             s.clone(),
         )?)),
+        PlannerKind::Trajectory => unreachable!("trajectory runs return above"),
     };
     let cpu = CpuClock::start();
     let ticks = (cfg.cap / TICK).round() as u64;
     let mut result = RunResult::default();
     let mut device = match cfg.operator {
         Operator::None => None,
-        Operator::Haptic | Operator::Mouse => Some(Device::new(cfg)?),
+        _ => Some(Device::new(cfg)?),
     };
     let mut t = 0;
+    let mut reached = 0;
     while t < ticks && !planner.get().base().solved() {
         if let Some(d) = device.as_mut() {
             let state = d.tick();
+            track_route(&scene, &d.proxy, &mut reached);
             if let AnyPlanner::Interactive(p) = &mut planner {
                 p.set_operator_state(state);
             }
         }
         let p = planner.get();
-        for _ in 0..ITERATIONS_PER_TICK {
+        for _ in 0..cfg.iterations_per_tick {
             p.step();
         }
         t += 1;
     }
+    result.route_reached = route_fraction(&scene, reached);
     result.solved = planner.get().base().solved();
     result.path_sources = tally(&planner.get().base().path_sources().unwrap_or_default());
     result.time_s = t as f64 * TICK;
     if let Some(d) = &device {
         result.contact_fraction = d.in_contact as f64 / t.max(1) as f64;
-        result.route_done = hrrtc_arm::operator::Operator::finished(&d.operator);
+        result.route_done = d.operator.finished();
     }
     if let AnyPlanner::Interactive(p) = &planner {
         result.counters = *p.counters();
@@ -177,12 +299,14 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
 /// The arm, its operator and the operator state, stepped together.
 struct Device {
     arm: VirtualArm,
-    operator: BackAndForth,
+    operator: Box<dyn hrrtc_arm::operator::Operator>,
     detector: ContactDetector,
     /// HapticSampling's parameters, for the ellipse the operator state carries.
     sampling: EllipseParams,
     state: Option<OperatorState>,
     in_contact: u64,
+    /// The part's pose after the last tick.
+    proxy: hrrtc_core::Config,
 }
 
 impl Device {
@@ -193,15 +317,13 @@ impl Device {
             None => Arc::new(ArmWorld::build(scene)?),
         };
         let mut params = ArmParams::for_scene(scene);
-        params.feedback = cfg.operator == Operator::Haptic;
+        params.feedback = cfg.operator.feedback();
         Ok(Device {
             arm: VirtualArm::new(world, params, scene.start)?,
-            operator: BackAndForth::new(
-                scene.route.clone(),
-                scene.space.radius,
-                RouteParams::default(),
-                cfg.seed,
-            ),
+            operator: cfg
+                .operator
+                .make(scene, cfg.seed)
+                .ok_or_else(|| anyhow::anyhow!("a device run needs an operator"))?,
             detector: {
                 let d = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
                 if cfg.keep_first_plane {
@@ -216,13 +338,15 @@ impl Device {
             },
             state: None,
             in_contact: 0,
+            proxy: scene.start,
         })
     }
 
     /// One servo tick; returns the operator state the planner sees.
     fn tick(&mut self) -> Option<OperatorState> {
-        let d = self.arm.step(&mut self.operator);
+        let d = self.arm.step(self.operator.as_mut());
         self.in_contact += d.in_contact() as u64;
+        self.proxy = d.proxy;
         let reading = DeviceReading {
             pose: d.proxy,
             force: d.force,

@@ -15,7 +15,6 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use hrrtc_arm::net::{self, NetArm, NetConfig};
-use hrrtc_arm::operator::{BackAndForth, RouteParams};
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
@@ -107,18 +106,16 @@ pub fn run(
     net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
 
     let mut arm_params = ArmParams::for_scene(scene);
-    arm_params.feedback = row.operator == Operator::Haptic;
+    arm_params.feedback = row.operator.feedback();
     let arm = VirtualArm::new(world.clone(), arm_params, scene.start)?;
     // The lockstep runs' operator.
-    let operator = BackAndForth::new(
-        scene.route.clone(),
-        scene.space.radius,
-        RouteParams::default(),
-        seed,
-    );
+    let operator = row
+        .operator
+        .make(scene, seed)
+        .ok_or_else(|| anyhow::anyhow!("a real-time run needs an operator"))?;
     let link = NetArm::spawn(
         arm,
-        Box::new(operator),
+        operator,
         ServoConfig::default(),
         NetConfig::for_endpoints(&endpoints.device, &endpoints.publish),
     )
@@ -194,5 +191,6 @@ pub fn run(
             .as_ref()
             .map(|t| t.iter().map(|(k, v)| (k.to_string(), *v)).collect())
             .unwrap_or_default(),
+        ..RunResult::default()
     })
 }

@@ -21,6 +21,15 @@ pub enum Table {
     Meshes,
     /// A quick check of the whole harness on wall_hole (not in the paper).
     Smoke,
+    /// Whether the operators solve the paper's scenes without the planner:
+    /// the simulated person's and the oracle's own part trajectories, and
+    /// the person's device configurations alone (α = 0, no contact
+    /// samples).
+    #[value(name = "operator-alone")]
+    OperatorAlone,
+    /// The paper's claim on the simulated person: H-RRT-C (α = 0.1) with
+    /// the person, with the oracle, and BiRRT alone, on both paper scenes.
+    Person,
 }
 
 /// What the paper measured for a row: time (s), nodes, edges.
@@ -116,8 +125,60 @@ fn birrt(scene: &'static str) -> Row {
     }
 }
 
+/// The operator's own trajectory, no planner.
+fn alone(scene: &'static str, operator: Operator, who: &str) -> Row {
+    Row {
+        label: format!("{scene}: {who} alone (trajectory)"),
+        scene,
+        alpha: 0.0,
+        planner: PlannerKind::Trajectory,
+        operator,
+        keep_first_plane: false,
+        paper: None,
+    }
+}
+
 pub fn rows(table: Table) -> Vec<Row> {
     match table {
+        Table::OperatorAlone => ["crossing_planes", "narrow_tunnels"]
+            .into_iter()
+            .flat_map(|scene| {
+                [
+                    alone(scene, Operator::Person, "person"),
+                    alone(scene, Operator::PersonMouse, "person on the 6D mouse"),
+                    alone(scene, Operator::Haptic, "oracle"),
+                    Row {
+                        label: format!(
+                            "{scene}: person's device configurations (α = 0, no contact samples)"
+                        ),
+                        scene,
+                        alpha: 0.0,
+                        planner: interactive(
+                            0.0,
+                            ShooterKind::None,
+                            ShooterParams::default(),
+                            EllipseParams::default(),
+                        ),
+                        operator: Operator::Person,
+                        keep_first_plane: false,
+                        paper: None,
+                    },
+                ]
+            })
+            .collect(),
+        Table::Person => ["crossing_planes", "narrow_tunnels"]
+            .into_iter()
+            .flat_map(|scene| {
+                let mut person = hrrtc(scene, 0.1, None);
+                person.label = format!("{scene}: H-RRT-C, person");
+                person.operator = Operator::Person;
+                let mut oracle = hrrtc(scene, 0.1, None);
+                oracle.label = format!("{scene}: H-RRT-C, oracle");
+                let mut alone = birrt(scene);
+                alone.label = format!("{scene}: BiRRT (no operator)");
+                [person, oracle, alone]
+            })
+            .collect(),
         Table::Meshes => ["peg_in_hole", "ring_puzzle"]
             .into_iter()
             .flat_map(|scene| {

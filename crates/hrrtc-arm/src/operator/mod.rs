@@ -3,18 +3,22 @@
 //!
 //! An operator sees what a person at the device would (the handle, the part
 //! on the screen, the force in the hand) and answers with a
-//! [`HandCommand`]. [`RouteOperator`] follows a route like a person, with
-//! tremor, imprecision and reaction lag, and [`BackAndForth`] walks it
+//! [`HandCommand`]. [`PersonOperator`] is a person as the motor-control
+//! literature describes one, who cannot thread the scenes' passages alone;
+//! [`RouteOperator`], the "oracle", follows the scene's verified route with
+//! tremor and lag but converging errors, and [`BackAndForth`] walks it
 //! again and again; [`ReplayOperator`] plays back a
 //! recorded device trajectory; [`StillOperator`] holds the handle still.
 
 mod back_and_forth;
 mod human;
+mod person;
 mod replay;
 mod route;
 
 pub use back_and_forth::BackAndForth;
 pub use human::{Drift, HumanModel, Perception, Tremor};
+pub use person::{PersonOperator, PersonParams};
 pub use replay::ReplayOperator;
 pub use route::{RouteOperator, RouteParams};
 

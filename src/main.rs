@@ -29,6 +29,9 @@ enum Command {
     ContactSamples(commands::contact_samples::Args),
     /// Regenerate the paper's tables with simulated operators.
     Bench(commands::bench::Args),
+    /// Compare two rows of `hrrtc bench` CSV files: medians, the
+    /// Mann–Whitney U test and its effect size.
+    Compare(commands::compare::Args),
     /// Run the daemon and the virtual arm over loopback on a paper scene
     /// until solved, with live progress; write the path.
     Demo(commands::demo::Args),
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
         Command::Figures(args) => commands::figures::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Bench(args) => commands::bench::run(args),
+        Command::Compare(args) => commands::compare::run(args),
         Command::Keygen(args) => commands::keygen::run(args),
         Command::Status(args) => commands::status::run(args),
     };

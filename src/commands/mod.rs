@@ -1,6 +1,7 @@
 //! The subcommands of `hrrtc`, one module each.
 
 pub mod bench;
+pub mod compare;
 pub mod contact_samples;
 pub mod demo;
 pub mod figures;

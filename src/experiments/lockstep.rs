@@ -401,3 +401,42 @@ pub fn cpu_seconds(stat_file: &str) -> Option<f64> {
     let (u, s): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
     Some((u + s) / 100.0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trajectory(scene: &str, operator: Operator, seed: u64, cap: f64) -> RunResult {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(format!("{scene}.toml"));
+        let scene = Arc::new(Scene::load(file).unwrap());
+        run(&RunConfig {
+            scene,
+            world: None,
+            planner: PlannerKind::Trajectory,
+            operator,
+            seed,
+            cap,
+            keep_first_plane: false,
+            iterations_per_tick: ITERATIONS_PER_TICK,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn a_person_alone_carries_the_part_across_an_empty_scene() {
+        let r = trajectory("free", Operator::Person, 3, 60.0);
+        assert!(r.solved && !r.trajectory_broken, "{r:?}");
+        assert!(r.time_s < 60.0);
+    }
+
+    #[test]
+    fn a_part_taken_through_a_wall_breaks_its_trajectory() {
+        // The 6D mouse's part goes through obstacles; the planner's own
+        // edge check refuses the first motion into one.
+        let r = trajectory("crossing_planes", Operator::PersonMouse, 1, 60.0);
+        assert!(r.trajectory_broken && !r.solved, "{r:?}");
+        assert!(r.trajectory_valid_s < r.time_s);
+    }
+}

@@ -97,7 +97,8 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
         "scenario,scene,alpha,seed,solved,time_s,cpu_s,iterations,nodes,edges,collision_checks,\
          random_drawn,random_accepted,operator_drawn,operator_accepted,operator_unchanged,\
          contact_drawn,contact_accepted,contact_fraction,route_done,\
-         path_waypoints,path_random,path_operator,path_contact\n",
+         path_waypoints,path_random,path_operator,path_contact,\
+         route_reached,trajectory_valid_s,trajectory_broken\n",
     );
     for (r, runs) in rows.iter().zip(results) {
         for (seed, x) in runs {
@@ -105,7 +106,7 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
             let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
             let _ = writeln!(
                 s,
-                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{}",
+                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{:.3},{}",
                 r.label,
                 r.scene,
                 r.alpha,
@@ -129,6 +130,9 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
                 source("random"),
                 source("operator"),
                 source("contact"),
+                x.route_reached,
+                x.trajectory_valid_s,
+                x.trajectory_broken,
             );
         }
     }

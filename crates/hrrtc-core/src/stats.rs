@@ -71,3 +71,109 @@ mod tests {
         assert_eq!(Summary::of(&[f64::NAN, f64::INFINITY]), Summary::default());
     }
 }
+
+/// Two samples compared by the Mann–Whitney U test (two-sided, normal
+/// approximation with the tie correction), with the rank-biserial
+/// correlation as the effect size: +1 when every value of `a` is above
+/// every value of `b`, −1 when below, 0 for no difference.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct MannWhitney {
+    /// U of `a`: the pairs (x in a, y in b) with x > y, ties counting half.
+    pub u: f64,
+    pub z: f64,
+    pub p: f64,
+    pub rank_biserial: f64,
+}
+
+/// The Mann–Whitney test of `a` against `b` (finite values; None when
+/// either is empty or every value is the same).
+pub fn mann_whitney(a: &[f64], b: &[f64]) -> Option<MannWhitney> {
+    let (n1, n2) = (a.len() as f64, b.len() as f64);
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    let mut all: Vec<(f64, bool)> = a
+        .iter()
+        .map(|&x| (x, true))
+        .chain(b.iter().map(|&y| (y, false)))
+        .collect();
+    all.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // Mid-ranks for ties, and the tie term of the variance.
+    let (mut rank_a, mut ties) = (0.0, 0.0);
+    let mut i = 0;
+    while i < all.len() {
+        let mut j = i;
+        while j + 1 < all.len() && all[j + 1].0 == all[i].0 {
+            j += 1;
+        }
+        let mid = (i + j) as f64 / 2.0 + 1.0;
+        let t = (j - i + 1) as f64;
+        ties += t * t * t - t;
+        rank_a += mid * all[i..=j].iter().filter(|x| x.1).count() as f64;
+        i = j + 1;
+    }
+    let u = rank_a - n1 * (n1 + 1.0) / 2.0;
+    let n = n1 + n2;
+    let variance = n1 * n2 / 12.0 * ((n + 1.0) - ties / (n * (n - 1.0)));
+    if variance <= 0.0 {
+        return None;
+    }
+    let z = (u - n1 * n2 / 2.0) / variance.sqrt();
+    Some(MannWhitney {
+        u,
+        z,
+        p: 2.0 * (1.0 - normal_cdf(z.abs())),
+        rank_biserial: 2.0 * u / (n1 * n2) - 1.0,
+    })
+}
+
+/// Φ(x), the standard normal distribution function (Abramowitz and Stegun
+/// 26.2.17, error below 7.5e-8).
+fn normal_cdf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.231_641_9 * x.abs());
+    let poly = t
+        * (0.319_381_530
+            + t * (-0.356_563_782
+                + t * (1.781_477_937 + t * (-1.821_255_978 + t * 1.330_274_429))));
+    let tail = (-x * x / 2.0).exp() / (2.0 * std::f64::consts::PI).sqrt() * poly;
+    if x >= 0.0 {
+        1.0 - tail
+    } else {
+        tail
+    }
+}
+
+#[cfg(test)]
+mod mann_whitney_tests {
+    use super::*;
+
+    #[test]
+    fn separated_samples_give_the_extreme_effect_and_a_small_p() {
+        let a: Vec<f64> = (10..30).map(f64::from).collect();
+        let b: Vec<f64> = (0..10).map(f64::from).collect();
+        let m = mann_whitney(&a, &b).unwrap();
+        assert_eq!(m.u, 200.0);
+        assert_eq!(m.rank_biserial, 1.0);
+        assert!(m.p < 1e-4, "{m:?}");
+        let back = mann_whitney(&b, &a).unwrap();
+        assert_eq!(back.rank_biserial, -1.0);
+        assert!((back.p - m.p).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_known_case_matches_scipy() {
+        // scipy 1.x: mannwhitneyu([1,2,3,4,5], [3,4,5,6,7,8],
+        // method='asymptotic', use_continuity=False) gives U = 4.5,
+        // p = 0.053578 (ties at 3, 4, 5); for 10..30 against 0..10,
+        // U = 200, p = 1.0854e-5.
+        let m = mann_whitney(&[1.0, 2.0, 3.0, 4.0, 5.0], &[3.0, 4.0, 5.0, 6.0, 7.0, 8.0]).unwrap();
+        assert_eq!(m.u, 4.5);
+        assert!((m.p - 0.053_578).abs() < 1e-5, "{m:?}");
+        let far: Vec<f64> = (10..30).map(f64::from).collect();
+        let near: Vec<f64> = (0..10).map(f64::from).collect();
+        let p = mann_whitney(&far, &near).unwrap().p;
+        assert!((p / 1.0854e-5 - 1.0).abs() < 1e-3, "{p}");
+        assert!(normal_cdf(1.959_964) > 0.974_99 && normal_cdf(1.959_964) < 0.975_01);
+        assert_eq!(mann_whitney(&[1.0, 1.0], &[1.0]), None);
+    }
+}

@@ -414,3 +414,94 @@ impl Operator for PersonOperator {
         self.done
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sd(x: &[Real]) -> Real {
+        let n = x.len() as Real;
+        let m = x.iter().sum::<Real>() / n;
+        (x.iter().map(|v| (v - m).powi(2)).sum::<Real>() / (n - 1.0)).sqrt()
+    }
+
+    /// 4,000 draws: a standard deviation is then within ±5 % of its true
+    /// value with probability above 99.8 % (its standard error is 1.1 %).
+    #[test]
+    fn perception_errors_have_the_documented_spreads_along_and_across_the_line_of_sight() {
+        let p = PersonParams::default();
+        let mut person = PersonOperator::new(vec![Config::identity(); 2], p, 7);
+        let [depth, across, up] = person.view;
+        let (mut d, mut a, mut u, mut turn) = (vec![], vec![], vec![], vec![]);
+        for _ in 0..4000 {
+            let m = person.misjudgment();
+            d.push(m.offset.dot(&depth));
+            a.push(m.offset.dot(&across));
+            u.push(m.offset.dot(&up));
+            turn.push(m.turn.scaled_axis().x);
+        }
+        for (name, x, want) in [
+            ("depth", &d, p.depth_sigma),
+            ("across", &a, p.lateral_sigma),
+            ("up", &u, p.lateral_sigma),
+            ("turn about x", &turn, p.orientation_sigma),
+        ] {
+            let got = sd(x);
+            assert!(
+                (got / want - 1.0).abs() < 0.05,
+                "{name}: σ {got}, want {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn looking_again_draws_a_fresh_error_not_a_smaller_one() {
+        // Over 400 people, the error of the pose they aim at after ten
+        // looks is as large as before any: it does not shrink by looking.
+        let route = vec![Config::identity(); 3];
+        let (mut first, mut later) = (vec![], vec![]);
+        for seed in 0..400 {
+            let mut person = PersonOperator::new(route.clone(), PersonParams::default(), seed);
+            let error = |p: &PersonOperator| {
+                (p.perceived[1].translation.vector - p.route[1].translation.vector).norm()
+            };
+            first.push(error(&person));
+            let seen = Observation {
+                time: 0.0,
+                dt: 0.001,
+                handle: hrrtc_core::na::Isometry3::identity(),
+                felt_force: Vector3::zeros(),
+                felt_torque: Vector3::zeros(),
+                proxy: Config::identity(),
+                in_contact: false,
+                contact_normal: None,
+                map: crate::handle::WorkspaceMap {
+                    centre: hrrtc_core::na::Point3::origin(),
+                    scale: 1.0,
+                    radius: 1.0,
+                },
+            };
+            for _ in 0..10 {
+                person.look_again(&seen);
+            }
+            later.push(error(&person));
+        }
+        let mean = |x: &[Real]| x.iter().sum::<Real>() / x.len() as Real;
+        let (a, b) = (mean(&first), mean(&later));
+        // The mean of |error| has a standard error of about 3 % here.
+        assert!(
+            (b / a - 1.0).abs() < 0.15,
+            "{a} before, {b} after ten looks"
+        );
+    }
+
+    #[test]
+    fn the_longest_submovement_takes_the_longest_time_fitts_allows() {
+        let p = PersonParams::default();
+        let d = p.longest_submovement();
+        assert!((p.fitts_time(d) - p.submovement_max).abs() < 1e-6);
+        // About 9 cm with the defaults: a 15 cm move takes two.
+        assert!((0.05..0.15).contains(&d), "{d}");
+        assert!(p.fitts_time(0.0) < p.submovement_min);
+    }
+}

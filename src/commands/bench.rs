@@ -178,6 +178,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Table::Smoke => "smoke",
         Table::OperatorAlone => "operator_alone",
         Table::Person => "person",
+        Table::PersonCompare => "person_compare",
     };
     let (name, title) = if args.realtime {
         let name = format!("{table_name}_realtime");

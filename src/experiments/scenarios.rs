@@ -30,6 +30,10 @@ pub enum Table {
     /// The paper's claim on the simulated person: H-RRT-C (α = 0.1) with
     /// the person, with the oracle, and BiRRT alone, on both paper scenes.
     Person,
+    /// The paper's comparisons with the simulated person on crossing
+    /// planes: α across its range, I-RRT-C, and the 6D mouse.
+    #[value(name = "person-compare")]
+    PersonCompare,
 }
 
 /// What the paper measured for a row: time (s), nodes, edges.
@@ -166,6 +170,40 @@ pub fn rows(table: Table) -> Vec<Row> {
                 ]
             })
             .collect(),
+        Table::PersonCompare => {
+            let scene = "crossing_planes";
+            let person = |mut r: Row, label: &str, operator: Operator| {
+                r.label = format!("{scene}: {label}");
+                r.operator = operator;
+                r
+            };
+            let mut rows: Vec<Row> = [0.0, 0.1, 0.5, 0.9]
+                .into_iter()
+                .map(|a| {
+                    person(
+                        hrrtc(scene, a, None),
+                        &format!("H-RRT-C α = {a}, person"),
+                        Operator::Person,
+                    )
+                })
+                .collect();
+            rows.push(person(
+                haptic_irrtc(scene),
+                "I-RRT-C, person",
+                Operator::Person,
+            ));
+            rows.push(person(
+                haptic_irrtc(scene),
+                "I-RRT-C, person on the 6D mouse",
+                Operator::PersonMouse,
+            ));
+            rows.push(person(
+                hrrtc(scene, 0.1, None),
+                "H-RRT-C α = 0.1, person on the 6D mouse",
+                Operator::PersonMouse,
+            ));
+            rows
+        }
         Table::Person => ["crossing_planes", "narrow_tunnels"]
             .into_iter()
             .flat_map(|scene| {

@@ -67,14 +67,17 @@ pub struct PersonParams {
     pub tremor_amplitude: Real,
 
     // Contact.
-    /// A person pushing a part onto a surface holds 2–5 N (drawn uniformly
-    /// for each contact), varying by about 10 % (force-matching variability
-    /// of 7–12 %: Jones 1989). Device N.
+    /// A person pushing a part onto a surface holds 2–5 N, drawn uniformly
+    /// for each contact (assumption: the range set for this model, not a
+    /// measurement), varying by about 10 % (the order of force-matching
+    /// variability in Jones 1989; the value for this task is an
+    /// assumption). Device N.
     pub push_min: Real,
     pub push_max: Real,
     pub push_variation: Real,
-    /// Touch reaches awareness 150 ms late (simple tactile reaction times
-    /// of 120–180 ms).
+    /// Touch reaches awareness 150 ms late: the route operator's value, of
+    /// the order of simple reaction times to touch. Assumption (no source
+    /// for this task).
     pub reaction_lag: f64,
     /// A force in the hand counts as a touch from 0.5 N (device N).
     /// Assumption, above the arm's own drag.

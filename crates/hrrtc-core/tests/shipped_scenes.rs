@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use hrrtc_core::collision::{CollisionWorld, Obstacle};
 use hrrtc_core::na::{Translation3, Vector3};
 use hrrtc_core::planner::{PlannerBase, PlannerSettings, Problem};
-use hrrtc_core::scene::Scene;
+use hrrtc_core::scene::{PassageProgress, Scene};
 use hrrtc_core::{Config, Real};
 
 /// The scenes scenes/README.md documents.
@@ -127,6 +127,24 @@ fn check(scene: Scene) -> Result<(), String> {
             }
         }
     }
+    // The route goes through every marked opening, in order: the marks
+    // are where the scene's geometry has its openings.
+    let mut progress = PassageProgress::new(first.translation.vector.into());
+    for w in route.windows(2) {
+        let steps = 4 * v.steps(&w[0], &w[1]);
+        for k in 1..=steps {
+            let q = space.interpolate(&w[0], &w[1], k as Real / steps as Real);
+            progress.update(&scene.passages, q.translation.vector.into());
+        }
+    }
+    if progress.passed() != scene.passages.len() {
+        return Err(format!(
+            "{name}: the route goes through {} of its {} passages; the next is '{}'",
+            progress.passed(),
+            scene.passages.len(),
+            scene.passages[progress.passed()].name
+        ));
+    }
     Ok(())
 }
 
@@ -168,6 +186,28 @@ fn shipped_scenes_load_and_their_routes_are_valid_paths() {
             panic!("{e}");
         }
     }
+    // The scenes the experiments report on mark their openings.
+    for (name, n) in [
+        ("wall_hole", 1),
+        ("crossing_planes", 2),
+        ("narrow_tunnels", 3),
+    ] {
+        assert_eq!(load(name).passages.len(), n, "{name}'s passages");
+    }
+}
+
+#[test]
+fn a_passage_marked_beside_its_opening_is_refused() {
+    // Plate 1's hole marked 5 cm down, in the plate: the route goes
+    // through the plate's real hole, not through the mark.
+    let mut s = load("narrow_tunnels");
+    s.passages[1].pose.translation.vector.z -= 0.05;
+    refused(s, "plate 1's hole");
+    // Slot 2's mark turned the wrong way (its way through along -x).
+    let mut s = load("crossing_planes");
+    s.passages[1].pose.rotation =
+        hrrtc_core::na::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f32::consts::PI);
+    refused(s, "slot 2");
 }
 
 #[test]

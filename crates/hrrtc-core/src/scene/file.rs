@@ -24,6 +24,22 @@ pub struct SceneFile {
     pub obstacles: Vec<ObstacleRecord>,
     #[serde(default)]
     pub route: Vec<PoseRecord>,
+    #[serde(default)]
+    pub passages: Vec<PassageRecord>,
+}
+
+/// An opening the part goes through: a box whose x axis points the way
+/// through.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassageRecord {
+    pub name: Option<String>,
+    /// Edge lengths (metres): depth along the way through, width, height.
+    #[serde(rename = "box")]
+    pub cuboid: [Real; 3],
+    pub position: [Real; 3],
+    #[serde(default = "identity")]
+    pub orientation: [Real; 4],
 }
 
 /// A mesh file or a box primitive.

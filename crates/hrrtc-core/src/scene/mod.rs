@@ -4,15 +4,17 @@
 
 mod error;
 mod file;
+mod passage;
 
 use std::path::{Path, PathBuf};
 
 pub use error::SceneError;
 use file::{PoseRecord, SceneFile, ShapeRecord};
+pub use passage::{Passage, PassageProgress};
 
 use crate::collision::{CollisionWorld, Obstacle, Solid};
 use crate::mesh::Mesh;
-use crate::na::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
+use crate::na::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use crate::space::ConfigSpace;
 use crate::{Config, Real};
 
@@ -39,6 +41,9 @@ pub struct Scene {
     pub start: Config,
     pub goal: Config,
     pub route: Vec<Config>,
+    /// The openings on the way from start to goal, in order (for
+    /// experiments; planning ignores them).
+    pub passages: Vec<Passage>,
     pub resolution: Option<Real>,
     pub range: Option<Real>,
 }
@@ -166,6 +171,7 @@ impl Loader<'_> {
                 .enumerate()
                 .map(|(i, r)| self.pose(format!("route pose {}", i + 1), r))
                 .collect::<Result<_, _>>()?,
+            passages: self.passages(&f)?,
             space,
             resolution: f.resolution,
             range: f.range,
@@ -188,6 +194,47 @@ impl Loader<'_> {
             }
         }
         Ok(scene)
+    }
+
+    fn passages(&self, f: &SceneFile) -> Result<Vec<Passage>, SceneError> {
+        if f.passages.len() > MAX_OBSTACLES {
+            return Err(self.invalid(
+                "passages",
+                format!("more than the {MAX_OBSTACLES} a scene may have"),
+            ));
+        }
+        f.passages
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let name = r
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("passage {}", i + 1));
+                if !r
+                    .cuboid
+                    .iter()
+                    .all(|s| s.is_finite() && *s > 0.0 && *s <= 2.0 * MAX_COORDINATE)
+                {
+                    return Err(self.invalid(
+                        &name,
+                        format!("box edges must be positive lengths, got {:?}", r.cuboid),
+                    ));
+                }
+                let pose = self.pose(
+                    &name,
+                    &PoseRecord {
+                        position: r.position,
+                        orientation: r.orientation,
+                    },
+                )?;
+                Ok(Passage {
+                    name,
+                    pose,
+                    half_extents: Vector3::from(r.cuboid) / 2.0,
+                })
+            })
+            .collect()
     }
 
     fn shape(&self, what: &str, s: &ShapeRecord) -> Result<(Solid, Mesh), SceneError> {

@@ -60,6 +60,53 @@ fn smoke_table_writes_its_files_and_reproduces_from_the_seeds() {
     assert_eq!(log.lines().filter(|l| *l == ".").count(), 3);
     assert_eq!(log.lines().filter(|l| *l == "2 runs").count(), 3);
     assert!(a.join("smoke.md").exists());
+    // Where the part was: wall_hole marks its one hole, and every run says
+    // how far through it the part had got.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        assert_eq!(f[col("passages")], "1", "{r}");
+        assert!(["0", "1"].contains(&f[col("passages_passed")]), "{r}");
+    }
+}
+
+#[test]
+fn operator_person_runs_a_table_with_the_person_in_place_of_the_oracle() {
+    let out_dir = std::env::temp_dir().join(format!("hrrtc-bench-person-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_hrrtc"))
+        .args([
+            "bench",
+            "--table",
+            "smoke",
+            "--operator",
+            "person",
+            "--seeds",
+            "1",
+        ])
+        .args(["--cap", "5", "--out"])
+        .arg(&out_dir)
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
+        .output()
+        .expect("the hrrtc binary runs");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(out_dir.join("smoke_person.csv")).unwrap();
+    let labels: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split('"').nth(1).unwrap())
+        .collect();
+    // The operator rows change hands; BiRRT has no operator to replace.
+    assert_eq!(
+        labels,
+        ["H-RRT-C, person", "H-RRT-C, person", "BiRRT (no operator)"]
+    );
+    assert!(!out_dir.join("smoke.csv").exists());
 }
 
 #[test]

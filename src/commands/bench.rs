@@ -24,7 +24,7 @@ use hrrtc_core::scene::Scene;
 use crate::experiments::lockstep::{self, Operator, RunConfig, RunResult};
 use crate::experiments::realtime;
 use crate::experiments::report;
-use crate::experiments::scenarios::{rows, Table};
+use crate::experiments::scenarios::{rows, with_person, Table, Who};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -60,6 +60,10 @@ pub struct Args {
     /// times slower.
     #[arg(long, default_value_t = lockstep::ITERATIONS_PER_TICK)]
     iterations_per_tick: u32,
+    /// Who holds the device: `person` runs the table with the simulated
+    /// person in place of the oracle (files get a `_person` suffix).
+    #[arg(long, value_enum, default_value_t = Who::Table)]
+    operator: Who,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -72,6 +76,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--cap must be a positive number of seconds");
     }
     let mut table = rows(args.table);
+    if args.operator == Who::Person {
+        table = with_person(table);
+    }
     if let Some(a) = args.alpha {
         table.retain(|r| (r.alpha - a).abs() < 1e-9);
         if table.is_empty() {
@@ -180,6 +187,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Table::Person => "person",
         Table::PersonCompare => "person_compare",
     };
+    let table_name = match args.operator {
+        Who::Table => table_name.to_string(),
+        Who::Person => format!("{table_name}_person"),
+    };
     let (name, title) = if args.realtime {
         let name = format!("{table_name}_realtime");
         let title = format!(
@@ -192,7 +203,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             seeds, args.iterations_per_tick
         );
         let name = if args.iterations_per_tick == lockstep::ITERATIONS_PER_TICK {
-            table_name.to_string()
+            table_name.clone()
         } else {
             format!("{table_name}_{}it", args.iterations_per_tick)
         };

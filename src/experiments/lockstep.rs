@@ -22,7 +22,7 @@ use hrrtc_core::planner::{
     BiRrt, InteractivePlanner, InteractiveSettings, Planner, PlannerSettings, Problem, Rrt,
     SourceCounters,
 };
-use hrrtc_core::scene::Scene;
+use hrrtc_core::scene::{PassageProgress, Scene};
 use hrrtc_core::validation::Validator;
 use hrrtc_core::Real;
 
@@ -140,6 +140,10 @@ pub struct RunResult {
     /// would refuse).
     pub trajectory_valid_s: f64,
     pub trajectory_broken: bool,
+    /// How many of the scene's passages (its openings, in order) the part
+    /// had gone through when the run ended, and how many there are.
+    pub passages_passed: usize,
+    pub passages: usize,
 }
 
 /// How many of `sources` are of each kind.
@@ -198,12 +202,14 @@ fn run_trajectory(cfg: &RunConfig) -> anyhow::Result<RunResult> {
     let mut result = RunResult::default();
     let mut last = scene.start;
     let mut reached = 0;
+    let mut passages = PassageProgress::new(scene.start.translation.vector.into());
     let mut t = 0;
     while t < ticks {
         device.tick();
         t += 1;
         let part = device.proxy;
         track_route(&scene, &part, &mut reached);
+        passages.update(&scene.passages, part.translation.vector.into());
         if !result.trajectory_broken {
             if validator.edge_is_valid(&last, &part) {
                 last = part;
@@ -223,6 +229,8 @@ fn run_trajectory(cfg: &RunConfig) -> anyhow::Result<RunResult> {
     }
     result.time_s = t as f64 * TICK;
     result.route_reached = route_fraction(&scene, reached);
+    result.passages_passed = passages.passed();
+    result.passages = scene.passages.len();
     result.contact_fraction = device.in_contact as f64 / t.max(1) as f64;
     result.route_done = device.operator.finished();
     result.collision_checks = validator.checks();
@@ -262,10 +270,12 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
     };
     let mut t = 0;
     let mut reached = 0;
+    let mut passages = PassageProgress::new(scene.start.translation.vector.into());
     while t < ticks && !planner.get().base().solved() {
         if let Some(d) = device.as_mut() {
             let state = d.tick();
             track_route(&scene, &d.proxy, &mut reached);
+            passages.update(&scene.passages, d.proxy.translation.vector.into());
             if let AnyPlanner::Interactive(p) = &mut planner {
                 p.set_operator_state(state);
             }
@@ -277,6 +287,8 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
         t += 1;
     }
     result.route_reached = route_fraction(&scene, reached);
+    result.passages_passed = passages.passed();
+    result.passages = scene.passages.len();
     result.solved = planner.get().base().solved();
     result.path_sources = tally(&planner.get().base().path_sources().unwrap_or_default());
     result.time_s = t as f64 * TICK;
@@ -429,6 +441,15 @@ mod tests {
         let r = trajectory("free", Operator::Person, 3, 60.0);
         assert!(r.solved && !r.trajectory_broken, "{r:?}");
         assert!(r.time_s < 60.0);
+    }
+
+    #[test]
+    fn the_oracle_alone_is_counted_through_the_openings_it_goes_through() {
+        let r = trajectory("wall_hole", Operator::Haptic, 1, 30.0);
+        assert_eq!((r.passages_passed, r.passages), (1, 1), "{r:?}");
+        // At the start nothing is passed: the count follows the part.
+        let r = trajectory("wall_hole", Operator::Haptic, 1, 0.5);
+        assert_eq!((r.passages_passed, r.passages), (0, 1), "{r:?}");
     }
 
     #[test]

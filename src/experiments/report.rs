@@ -40,6 +40,9 @@ pub struct Summary {
     pub nodes: Spread,
     pub edges: Spread,
     pub cpu: Spread,
+    /// Of the solved runs, how many solved after the part had gone through
+    /// the scene's last passage (`None` when the scene marks none).
+    pub solved_past_last: Option<usize>,
 }
 
 pub fn summarize(runs: &[RunResult]) -> Summary {
@@ -51,6 +54,11 @@ pub fn summarize(runs: &[RunResult]) -> Summary {
         nodes: f(&|r| r.nodes as f64),
         edges: f(&|r| r.edges as f64),
         cpu: f(&|r| r.cpu_s),
+        solved_past_last: runs.iter().any(|r| r.passages > 0).then(|| {
+            runs.iter()
+                .filter(|r| r.solved && r.passages > 0 && r.passages_passed == r.passages)
+                .count()
+        }),
     }
 }
 
@@ -62,8 +70,8 @@ fn alpha_text(a: f64) -> String {
 /// spread, and the paper's numbers beside them.
 pub fn table(title: &str, rows: &[Row], summaries: &[Summary], cap: f64) -> String {
     let mut s = format!("### {title}\n\n");
-    s += "| scenario | α | time (s), median [IQR] | nodes | edges | solved | CPU (s) | paper: time (s) | nodes | edges |\n";
-    s += "|---|---|---|---|---|---|---|---|---|---|\n";
+    s += "| scenario | α | time (s), median [IQR] | nodes | edges | solved | of which the part was past the last passage | CPU (s) | paper: time (s) | nodes | edges |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (r, m) in rows.iter().zip(summaries) {
         let capped = if m.time.median >= cap - 1e-9 { ">" } else { "" };
         let (pt, pn, pe) = match &r.paper {
@@ -74,9 +82,12 @@ pub fn table(title: &str, rows: &[Row], summaries: &[Summary], cap: f64) -> Stri
             ),
             None => ("–".into(), "–".into(), "–".into()),
         };
+        let past = m
+            .solved_past_last
+            .map_or("–".to_string(), |k| format!("{k}/{}", m.solved));
         let _ = writeln!(
             s,
-            "| {} | {} | {capped}{:.1} [{:.1}–{:.1}] | {:.0} | {:.0} | {}/{} | {:.1} | {pt} | {pn} | {pe} |",
+            "| {} | {} | {capped}{:.1} [{:.1}–{:.1}] | {:.0} | {:.0} | {}/{} | {past} | {:.1} | {pt} | {pn} | {pe} |",
             r.label,
             alpha_text(r.alpha),
             m.time.median,
@@ -98,7 +109,7 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
          random_drawn,random_accepted,operator_drawn,operator_accepted,operator_unchanged,\
          contact_drawn,contact_accepted,contact_fraction,route_done,\
          path_waypoints,path_random,path_operator,path_contact,\
-         route_reached,trajectory_valid_s,trajectory_broken\n",
+         route_reached,trajectory_valid_s,trajectory_broken,passages_passed,passages\n",
     );
     for (r, runs) in rows.iter().zip(results) {
         for (seed, x) in runs {
@@ -106,7 +117,7 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
             let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
             let _ = writeln!(
                 s,
-                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{:.3},{}",
+                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{:.3},{},{},{}",
                 r.label,
                 r.scene,
                 r.alpha,
@@ -133,6 +144,8 @@ pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
                 x.route_reached,
                 x.trajectory_valid_s,
                 x.trajectory_broken,
+                x.passages_passed,
+                x.passages,
             );
         }
     }
@@ -214,7 +227,7 @@ pub fn alpha_plot(title: &str, rows: &[Row], summaries: &[Summary], time: bool) 
     let pts: Vec<(f64, &Spread)> = rows
         .iter()
         .zip(summaries)
-        .filter(|(r, _)| r.label == "H-RRT-C")
+        .filter(|(r, _)| r.label.split(',').next() == Some("H-RRT-C"))
         .map(|(r, m)| (r.alpha, if time { &m.time } else { &m.nodes }))
         .collect();
     let top = pts.iter().map(|p| p.1.q3).fold(1.0, f64::max) * 1.1;

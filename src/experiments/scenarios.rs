@@ -36,6 +36,36 @@ pub enum Table {
     PersonCompare,
 }
 
+/// Who holds the device in a table's operator rows (`hrrtc bench
+/// --operator`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Who {
+    /// As the table says: the paper's tables use the oracle.
+    Table,
+    /// The simulated person in place of the oracle, on the same device.
+    Person,
+}
+
+/// `rows` with the oracle replaced by the simulated person on the same
+/// device (haptic arm or 6D mouse); rows without an operator, or already
+/// with the person, are unchanged. Labels say so.
+pub fn with_person(rows: Vec<Row>) -> Vec<Row> {
+    rows.into_iter()
+        .map(|mut r| {
+            let person = match r.operator {
+                Operator::Haptic => Some(Operator::Person),
+                Operator::Mouse => Some(Operator::PersonMouse),
+                _ => None,
+            };
+            if let Some(p) = person {
+                r.operator = p;
+                r.label = format!("{}, person", r.label);
+            }
+            r
+        })
+        .collect()
+}
+
 /// What the paper measured for a row: time (s), nodes, edges.
 #[derive(Clone, Copy, Debug)]
 pub struct Paper {

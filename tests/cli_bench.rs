@@ -60,6 +60,10 @@ fn smoke_table_writes_its_files_and_reproduces_from_the_seeds() {
     assert_eq!(log.lines().filter(|l| *l == ".").count(), 3);
     assert_eq!(log.lines().filter(|l| *l == "2 runs").count(), 3);
     assert!(a.join("smoke.md").exists());
+    assert!(
+        !a.join("smoke.partial.csv").exists(),
+        "removed once the table is whole"
+    );
     // Where the part was: wall_hole marks its one hole, and every run says
     // how far through it the part had got.
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
@@ -107,6 +111,37 @@ fn operator_person_runs_a_table_with_the_person_in_place_of_the_oracle() {
         ["H-RRT-C, person", "H-RRT-C, person", "BiRRT (no operator)"]
     );
     assert!(!out_dir.join("smoke.csv").exists());
+}
+
+#[test]
+fn rows_runs_only_the_rows_it_names() {
+    let out_dir = std::env::temp_dir().join(format!("hrrtc-bench-rows-{}", std::process::id()));
+    let run = |text: &str| {
+        Command::new(env!("CARGO_BIN_EXE_hrrtc"))
+            .args(["bench", "--table", "smoke", "--rows", text, "--seeds", "1"])
+            .args(["--cap", "2", "--out"])
+            .arg(&out_dir)
+            .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
+            .output()
+            .expect("the hrrtc binary runs")
+    };
+    let out = run("BiRRT");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(out_dir.join("smoke_rows.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        2,
+        "a header and BiRRT's one run: {csv}"
+    );
+    assert!(csv.contains("\"BiRRT (no operator)\""));
+    let out = run("no such row");
+    assert_ne!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no such row"));
 }
 
 #[test]

@@ -48,6 +48,11 @@ pub struct Args {
     /// Run only the rows with this α.
     #[arg(long)]
     alpha: Option<f64>,
+    /// Run only the rows whose label contains this text; repeat it for
+    /// several (files get a `_rows` suffix, so a full table's are not
+    /// overwritten).
+    #[arg(long)]
+    rows: Vec<String>,
     /// Directory of the scene files.
     #[arg(long, default_value = "scenes")]
     scenes: PathBuf,
@@ -85,6 +90,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             anyhow::bail!("no row of this table has α = {a}");
         }
     }
+    if !args.rows.is_empty() {
+        table.retain(|r| args.rows.iter().any(|t| r.label.contains(t.as_str())));
+        if table.is_empty() {
+            anyhow::bail!(
+                "no row of this table has any of {:?} in its label",
+                args.rows
+            );
+        }
+    }
     if args.realtime {
         table.retain(|r| match realtime::unsupported(r) {
             Some(why) => {
@@ -97,6 +111,47 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             anyhow::bail!("no row of this table can run in real time");
         }
     }
+    let table_name = match args.table {
+        Table::One => "table1",
+        Table::Two => "table2",
+        Table::Three => "table3",
+        Table::Ablation => "ablation",
+        Table::Meshes => "meshes",
+        Table::Smoke => "smoke",
+        Table::OperatorAlone => "operator_alone",
+        Table::Person => "person",
+        Table::PersonCompare => "person_compare",
+    };
+    let mut table_name = match args.operator {
+        Who::Table => table_name.to_string(),
+        Who::Person => format!("{table_name}_person"),
+    };
+    if !args.rows.is_empty() {
+        table_name += "_rows";
+    }
+    let (name, title) = if args.realtime {
+        let name = format!("{table_name}_realtime");
+        let title = format!(
+            "{name}: {seeds} seeds, cap {cap} s of wall clock, daemon and arm over loopback"
+        );
+        (name, title)
+    } else {
+        let title = format!(
+            "{table_name}: {} seeds, cap {cap} s, {} planner iterations per 1 ms tick",
+            seeds, args.iterations_per_tick
+        );
+        let name = if args.iterations_per_tick == lockstep::ITERATIONS_PER_TICK {
+            table_name.clone()
+        } else {
+            format!("{table_name}_{}it", args.iterations_per_tick)
+        };
+        (name, title)
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    // Each run's line is on disk as soon as the run ends, so an interrupted
+    // table loses only the runs in progress.
+    let partial = args.out.join(format!("{name}.partial.csv"));
     let jobs_at_once = if args.realtime { 1 } else { args.jobs.max(1) };
     // Scenes and their arm worlds (distance fields) are built once.
     let mut scenes: Vec<(&str, Arc<Scene>, Arc<ArmWorld>)> = Vec::new();
@@ -154,7 +209,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                             r.nodes,
                             r.cpu_s
                         );
-                        results.lock().expect("results").get_mut(i).expect("row").push((seed, r));
+                        let mut all = results.lock().expect("results");
+                        all.get_mut(i).expect("row").push((seed, r));
+                        if let Err(e) = report::write(&partial, &report::csv(&table, &all)) {
+                            eprintln!("{e:#}");
+                        }
                     }
                     Err(e) => {
                         *failure.lock().expect("failure") = Some(e);
@@ -176,42 +235,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|r| report::summarize(&r.iter().map(|x| x.1.clone()).collect::<Vec<_>>()))
         .collect();
-    let table_name = match args.table {
-        Table::One => "table1",
-        Table::Two => "table2",
-        Table::Three => "table3",
-        Table::Ablation => "ablation",
-        Table::Meshes => "meshes",
-        Table::Smoke => "smoke",
-        Table::OperatorAlone => "operator_alone",
-        Table::Person => "person",
-        Table::PersonCompare => "person_compare",
-    };
-    let table_name = match args.operator {
-        Who::Table => table_name.to_string(),
-        Who::Person => format!("{table_name}_person"),
-    };
-    let (name, title) = if args.realtime {
-        let name = format!("{table_name}_realtime");
-        let title = format!(
-            "{name}: {seeds} seeds, cap {cap} s of wall clock, daemon and arm over loopback"
-        );
-        (name, title)
-    } else {
-        let title = format!(
-            "{table_name}: {} seeds, cap {cap} s, {} planner iterations per 1 ms tick",
-            seeds, args.iterations_per_tick
-        );
-        let name = if args.iterations_per_tick == lockstep::ITERATIONS_PER_TICK {
-            table_name.clone()
-        } else {
-            format!("{table_name}_{}it", args.iterations_per_tick)
-        };
-        (name, title)
-    };
     println!("{}", report::table(&title, &table, &summaries, cap));
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
     report::write(
         &args.out.join(format!("{name}.csv")),
         &report::csv(&table, &results),
@@ -245,6 +269,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             ),
         )?;
     }
+    // The whole table is written: the partial file has served.
+    let _ = std::fs::remove_file(&partial);
     eprintln!(
         "wrote {}/{name}.{{csv,log,md}} in {total:.0} s",
         args.out.display()

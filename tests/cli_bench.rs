@@ -70,8 +70,13 @@ fn smoke_table_writes_its_files_and_reproduces_from_the_seeds() {
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     for r in &rows {
         let f: Vec<&str> = r.split(',').collect();
-        assert_eq!(f[col("passages")], "1", "{r}");
-        assert!(["0", "1"].contains(&f[col("passages_passed")]), "{r}");
+        let (passed, of) = (f[col("passages_passed")], f[col("passages")]);
+        if r.starts_with("\"BiRRT") {
+            assert_eq!((passed, of), ("0", "0"), "no device, no part: {r}");
+        } else {
+            assert_eq!(of, "1", "{r}");
+            assert!(["0", "1"].contains(&passed), "{r}");
+        }
     }
 }
 

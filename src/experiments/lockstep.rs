@@ -141,7 +141,8 @@ pub struct RunResult {
     pub trajectory_valid_s: f64,
     pub trajectory_broken: bool,
     /// How many of the scene's passages (its openings, in order) the part
-    /// had gone through when the run ended, and how many there are.
+    /// had gone through when the run ended, and how many there are (0 for
+    /// a run without a device).
     pub passages_passed: usize,
     pub passages: usize,
 }
@@ -288,7 +289,12 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
     }
     result.route_reached = route_fraction(&scene, reached);
     result.passages_passed = passages.passed();
-    result.passages = scene.passages.len();
+    // Without a device there is no part moving through the scene.
+    result.passages = if device.is_some() {
+        scene.passages.len()
+    } else {
+        0
+    };
     result.solved = planner.get().base().solved();
     result.path_sources = tally(&planner.get().base().path_sources().unwrap_or_default());
     result.time_s = t as f64 * TICK;

@@ -111,13 +111,15 @@ def watch(url, control, screenshot):
         out["corner_fill"] = float((np.abs(corner - BACKGROUND).sum(axis=2) > 30).mean())
 
         # While the planner runs, the HUD's node count follows the daemon's.
+        # The deadlines are for a loaded machine, where a software-rendered
+        # frame at ?fps=1 can take seconds: they bound a hang, not a speed.
         samples = []
         for _ in range(15):
             before = daemon.status()
             if before["solved"]:
                 break
             shown = wait("the HUD to catch up", lambda: (
-                lambda v: v if v.isdigit() and int(v) >= before["nodes"] else None)(hud(d, "nodes")), 5,
+                lambda v: v if v.isdigit() and int(v) >= before["nodes"] else None)(hud(d, "nodes")), 20,
                 lambda: f"HUD {hud(d, 'nodes')}, daemon {before['nodes']} then {daemon.status()['nodes']}")
             after = daemon.status()
             samples.append([before["nodes"], int(shown), after["nodes"]])
@@ -125,7 +127,7 @@ def watch(url, control, screenshot):
         final = wait("the solution", lambda: (lambda s: s if s["solved"] else None)(daemon.status()), 120)
         out["final_nodes"] = final["nodes"]
         out["hud_final"] = int(wait("the HUD's final count", lambda: (
-            lambda v: v if v == str(final["nodes"]) else None)(hud(d, "nodes")), 5,
+            lambda v: v if v == str(final["nodes"]) else None)(hud(d, "nodes")), 30,
             lambda: f"HUD {hud(d, 'nodes')}, daemon {final['nodes']}"))
         out["hud_state"] = hud(d, "state")
         wait("the path", lambda: d.execute_script("return window.hrrtc.path"), 10)

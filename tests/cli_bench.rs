@@ -4,15 +4,20 @@
 use std::path::Path;
 use std::process::Command;
 
-fn bench(out: &Path) -> std::process::Output {
+/// `hrrtc bench ARGS --out OUT` from the repository's root.
+fn hrrtc_bench(args: &[&str], out: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_hrrtc"))
-        .args([
-            "bench", "--table", "smoke", "--seeds", "2", "--cap", "40", "--out",
-        ])
+        .arg("bench")
+        .args(args)
+        .arg("--out")
         .arg(out)
         .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
         .output()
         .expect("the hrrtc binary runs")
+}
+
+fn bench(out: &Path) -> std::process::Output {
+    hrrtc_bench(&["--table", "smoke", "--seeds", "2", "--cap", "40"], out)
 }
 
 /// The CSV without its CPU-time column, which is the machine's, not the run's.
@@ -83,21 +88,19 @@ fn smoke_table_writes_its_files_and_reproduces_from_the_seeds() {
 #[test]
 fn operator_person_runs_a_table_with_the_person_in_place_of_the_oracle() {
     let out_dir = std::env::temp_dir().join(format!("hrrtc-bench-person-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_hrrtc"))
-        .args([
-            "bench",
+    let out = hrrtc_bench(
+        &[
             "--table",
             "smoke",
             "--operator",
             "person",
             "--seeds",
             "1",
-        ])
-        .args(["--cap", "5", "--out"])
-        .arg(&out_dir)
-        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
-        .output()
-        .expect("the hrrtc binary runs");
+            "--cap",
+            "5",
+        ],
+        &out_dir,
+    );
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -122,13 +125,12 @@ fn operator_person_runs_a_table_with_the_person_in_place_of_the_oracle() {
 fn rows_runs_only_the_rows_it_names() {
     let out_dir = std::env::temp_dir().join(format!("hrrtc-bench-rows-{}", std::process::id()));
     let run = |text: &str| {
-        Command::new(env!("CARGO_BIN_EXE_hrrtc"))
-            .args(["bench", "--table", "smoke", "--rows", text, "--seeds", "1"])
-            .args(["--cap", "2", "--out"])
-            .arg(&out_dir)
-            .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
-            .output()
-            .expect("the hrrtc binary runs")
+        hrrtc_bench(
+            &[
+                "--table", "smoke", "--rows", text, "--seeds", "1", "--cap", "2",
+            ],
+            &out_dir,
+        )
     };
     let out = run("BiRRT");
     assert_eq!(
@@ -152,9 +154,8 @@ fn rows_runs_only_the_rows_it_names() {
 #[test]
 fn realtime_smoke_runs_the_daemon_and_the_arm_and_leaves_out_what_they_cannot_run() {
     let out_dir = std::env::temp_dir().join(format!("hrrtc-bench-rt-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_hrrtc"))
-        .args([
-            "bench",
+    let out = hrrtc_bench(
+        &[
             "--table",
             "smoke",
             "--realtime",
@@ -162,12 +163,9 @@ fn realtime_smoke_runs_the_daemon_and_the_arm_and_leaves_out_what_they_cannot_ru
             "1",
             "--cap",
             "60",
-            "--out",
-        ])
-        .arg(&out_dir)
-        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
-        .output()
-        .expect("the hrrtc binary runs");
+        ],
+        &out_dir,
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(

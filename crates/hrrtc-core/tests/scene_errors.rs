@@ -229,3 +229,31 @@ fn random_meshes_never_panic() {
         "{loaded} loaded, {refused} refused"
     );
 }
+
+#[test]
+fn bad_passages() {
+    let with = |p: &str| format!("{GOOD}\n[[passages]]\n{p}\n");
+    // A well-formed one loads, named by default.
+    let s = load_text(&with("box = [0.1, 0.2, 0.2]\nposition = [0.0, 0.0, 0.0]")).unwrap();
+    assert_eq!(s.passages.len(), 1);
+    assert_eq!(s.passages[0].name, "passage 1");
+    for (p, expect) in [
+        (
+            "box = [0.0, 0.2, 0.2]\nposition = [0.0, 0.0, 0.0]",
+            "box edges must be positive",
+        ),
+        (
+            "box = [0.1, -0.2, 0.2]\nposition = [0.0, 0.0, 0.0]",
+            "box edges must be positive",
+        ),
+        ("box = [0.1, 0.2, 0.2]\nposition = [0.0, nan, 0.0]", "NaN"),
+        (
+            "box = [0.1, 0.2, 0.2]\nposition = [0.0, 0.0, 0.0]\norientation = [0.0, 0.0, 0.0, 2.0]",
+            "unit quaternion",
+        ),
+        ("box = [0.1, 0.2, 0.2]", "position"),
+    ] {
+        let e = err(&with(p));
+        assert!(e.contains(expect), "{p}: {e}");
+    }
+}

@@ -10,14 +10,12 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
-use hrrtc_core::contact_shooter::{
-    face_distance, ContactShooter, Rejection, ShooterKind, ShooterParams,
-};
-use hrrtc_core::haptic_sampling::{haptic_ellipse, EllipseParams};
-use hrrtc_core::na::{Translation3, Vector3};
-use hrrtc_core::operator::{
+use hrrtc_core::contact::{face_distance, ContactShooter, Rejection, ShooterKind, ShooterParams};
+use hrrtc_core::contact::{haptic_ellipse, EllipseParams};
+use hrrtc_core::contact::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
+use hrrtc_core::na::{Translation3, Vector3};
 use hrrtc_core::planner::PlannerSettings;
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::{unit_quaternion, Scene};

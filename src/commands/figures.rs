@@ -9,12 +9,12 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use anyhow::Context;
-use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
-use hrrtc_core::haptic_sampling::{haptic_ellipse, Ellipse, EllipseParams};
-use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
-use hrrtc_core::operator::{
+use hrrtc_core::contact::{haptic_ellipse, Ellipse, EllipseParams};
+use hrrtc_core::contact::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
+use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
+use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::validation::Validator;

@@ -14,14 +14,12 @@ use std::time::Instant;
 
 use hrrtc_arm::operator::{BackAndForth, PersonOperator, PersonParams, RouteParams};
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
-use hrrtc_core::haptic_sampling::EllipseParams;
-use hrrtc_core::operator::{
-    ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
+use hrrtc_core::contact::EllipseParams;
+use hrrtc_core::contact::{
+    ContactDetector, DeviceReading, InteractivePlanner, InteractiveSettings, OperatorState,
+    SourceCounters, DEFAULT_CONTACT_THRESHOLD,
 };
-use hrrtc_core::planner::{
-    BiRrt, InteractivePlanner, InteractiveSettings, Planner, PlannerSettings, Problem, Rrt,
-    SourceCounters,
-};
+use hrrtc_core::planner::{BiRrt, Planner, PlannerSettings, Problem, Rrt};
 use hrrtc_core::scene::{PassageProgress, Scene};
 use hrrtc_core::validation::Validator;
 use hrrtc_core::Real;

@@ -1,9 +1,9 @@
 //! The rows of the paper's Tables I–III and of an ablation the paper lacks,
 //! with the paper's own numbers beside them (section V).
 
-use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
-use hrrtc_core::haptic_sampling::EllipseParams;
-use hrrtc_core::planner::InteractiveSettings;
+use hrrtc_core::contact::EllipseParams;
+use hrrtc_core::contact::InteractiveSettings;
+use hrrtc_core::contact::{ShooterKind, ShooterParams};
 
 use super::lockstep::{Operator, PlannerKind};
 

@@ -20,7 +20,7 @@ use hrrtc_core::stats::Summary;
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
     #[error(transparent)]
-    Field(#[from] hrrtc_core::distance_field::FieldError),
+    Field(#[from] crate::field::distance_field::FieldError),
     #[error(transparent)]
     Params(#[from] ParamError),
     #[error("cannot start the servo thread: {0}")]

@@ -17,12 +17,13 @@
 //!   [`record`]: the trajectory file format.
 //! - [`bench`]: the measurements behind docs/BENCHMARKS.md.
 //!
-//! Contacts come from the core's distance field probed by the part's point
-//! shell ([`hrrtc_core::distance_field`]), the voxmap-pointshell approach.
+//! - [`field`]: the arm's contact physics, a distance field of the obstacles
+//!   probed by the part's point shell (the voxmap-pointshell approach).
 
 pub mod arm;
 pub mod bench;
 pub mod coupling;
+pub mod field;
 pub mod handle;
 pub mod net;
 pub mod operator;

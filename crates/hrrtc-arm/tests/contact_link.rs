@@ -15,8 +15,8 @@ use hrrtc_arm::net::{NetArm, NetConfig};
 use hrrtc_arm::operator::StillOperator;
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
+use hrrtc_core::contact::contact_point;
 use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use hrrtc_core::operator::contact_point;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::{Config, Real};
 use hrrtc_link::convert::config_from_pose;
@@ -184,9 +184,9 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
         "{deltas} deltas in {elapsed:?}"
     );
 
-    let d = hrrtc_core::operator::ContactDetector::new(
+    let d = hrrtc_core::contact::ContactDetector::new(
         &scene.world,
-        hrrtc_core::operator::DEFAULT_CONTACT_THRESHOLD,
+        hrrtc_core::contact::DEFAULT_CONTACT_THRESHOLD,
     );
     let contact_nodes = &nodes[first_contact_node..wanted];
     assert!(

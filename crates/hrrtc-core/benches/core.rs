@@ -181,12 +181,12 @@ fn solve(only: &[String]) {
 /// of contact) and one contact sample, on the cube resting on wall_hole's
 /// wall and pushed into it while sliding.
 fn contact() {
-    use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
-    use hrrtc_core::haptic_sampling::{haptic_ellipse, EllipseParams};
-    use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
-    use hrrtc_core::operator::{
+    use hrrtc_core::contact::{haptic_ellipse, EllipseParams};
+    use hrrtc_core::contact::{
         ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
     };
+    use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
+    use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
     use hrrtc_core::validation::Validator;
     use hrrtc_core::Config;
 

@@ -11,7 +11,7 @@
 
 use std::cell::Cell;
 
-use crate::collision::CollisionWorld;
+use crate::geometry::collision::CollisionWorld;
 use crate::scene::Scene;
 use crate::space::ConfigSpace;
 use crate::{Config, Real};

@@ -5,15 +5,14 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use hrrtc_core::contact_shooter::{ContactShooter, ShooterKind, ShooterParams};
-use hrrtc_core::haptic_sampling::{haptic_ellipse, AreaLaw, Ellipse, EllipseParams};
-use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use hrrtc_core::operator::{
+use hrrtc_core::contact::{haptic_ellipse, AreaLaw, Ellipse, EllipseParams};
+use hrrtc_core::contact::{
     tangent_of, Contact, ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
-use hrrtc_core::planner::{
-    self, BiRrt, InteractivePlanner, InteractiveSettings, Limits, Planner, PlannerSettings, Problem,
-};
+use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
+use hrrtc_core::contact::{InteractivePlanner, InteractiveSettings};
+use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem};
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::validation::Validator;
@@ -690,7 +689,7 @@ fn the_planner_samples_the_ellipse_the_operator_state_carries() {
     let nodes = &p.base().roadmap.nodes()[before..];
     assert!(nodes.len() > 50, "only {} contact nodes", nodes.len());
     for node in nodes {
-        let (point, _) = hrrtc_core::operator::contact_point(
+        let (point, _) = hrrtc_core::contact::contact_point(
             d.vertices(),
             &node.config,
             &contact.plane_point,

@@ -6,15 +6,14 @@
 
 use std::path::{Path, PathBuf};
 
-use hrrtc_core::contact_shooter::{face_distance, ContactShooter, ShooterKind, ShooterParams};
-use hrrtc_core::distance_field::DistanceField;
-use hrrtc_core::haptic_sampling::{haptic_ellipse, EllipseParams};
-use hrrtc_core::mesh::Mesh;
+use hrrtc_core::contact::{contact_point, ContactDetector, DeviceReading, OperatorState};
+use hrrtc_core::contact::{face_distance, ContactShooter, ShooterKind, ShooterParams};
+use hrrtc_core::contact::{haptic_ellipse, EllipseParams};
+use hrrtc_core::geometry::mesh::Mesh;
+use hrrtc_core::geometry::solidity::Solidity;
 use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use hrrtc_core::operator::{contact_point, ContactDetector, DeviceReading, OperatorState};
 use hrrtc_core::rng::Rng;
 use hrrtc_core::scene::Scene;
-use hrrtc_core::solidity::Solidity;
 use hrrtc_core::validation::Validator;
 use hrrtc_core::{Config, Real};
 
@@ -103,7 +102,7 @@ fn open_and_double_sided_meshes_are_surfaces_and_closed_ones_are_solids() {
             );
         }
     }
-    let kinds = |m: &Mesh| hrrtc_core::collision::Solid::mesh(&mut m.clone()).solidity;
+    let kinds = |m: &Mesh| hrrtc_core::geometry::collision::Solid::mesh(&mut m.clone()).solidity;
     assert_eq!(kinds(&shell), Solidity::Solid);
     assert_eq!(kinds(&inward), Solidity::TurnedOutwards);
     assert!(matches!(kinds(&open), Solidity::Open { .. }));
@@ -544,35 +543,6 @@ fn an_stl_plate_is_placed_on_its_drawn_point_on_a_steep_face() {
     );
 }
 
-#[test]
-fn the_arms_distance_field_reads_a_mesh_face_as_it_reads_the_box() {
-    let d = dir("field");
-    let fields: Vec<(DistanceField, Unit<Vector3<Real>>, UnitQuaternion<Real>)> = [false, true]
-        .into_iter()
-        .map(|as_mesh| {
-            let (scene, n, rot) = tilted_slab(&d, as_mesh, "cube.obj", 35.0);
-            (
-                DistanceField::for_world(&scene.world, &scene.space).unwrap(),
-                n,
-                rot,
-            )
-        })
-        .collect();
-    let (n, rot) = (fields[0].1, fields[0].2);
-    let mut rng = Rng::new(5);
-    for _ in 0..2000 {
-        // Points above the top face, from 2 cm inside the slab to 2 cm out.
-        let along = rot * Vector3::new(rng.range(-0.35, 0.35), rng.range(-0.25, 0.25), 0.0);
-        let h = rng.range(-0.02, 0.02);
-        let p = Point3::from(along + n.into_inner() * (0.05 + h));
-        let (a, b) = (fields[0].0.distance(&p), fields[1].0.distance(&p));
-        assert!((a - b).abs() < 1e-3, "box {a}, mesh {b} at height {h}");
-        if h.abs() > 0.005 {
-            assert_eq!(a.signum(), h.signum());
-        }
-    }
-}
-
 /// Two closed cubes of edge `size` in one mesh, the second moved by `offset`.
 fn two_cubes(size: Real, offset: Vector3<Real>) -> Mesh {
     let mut m = Mesh::cuboid([size; 3]);
@@ -586,7 +556,7 @@ fn two_cubes(size: Real, offset: Vector3<Real>) -> Mesh {
 
 #[test]
 fn each_piece_of_a_solid_holds_the_part_on_its_own() {
-    use hrrtc_core::collision::{CollisionWorld, Obstacle, Solid};
+    use hrrtc_core::geometry::collision::{CollisionWorld, Obstacle, Solid};
     use hrrtc_core::na::Isometry3;
     // Overlapping shells, as CAD exports them: cubes [0, 1]³ and
     // [0.6, 1.6] × [0, 1]². A small cube at (0.3, 0.5, 0.5) is inside the

@@ -223,7 +223,7 @@ fn no_accepted_edge_crosses_a_wall_two_resolutions_thick() {
     let dir: PathBuf = std::env::temp_dir().join(format!("hrrtc-thin-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let wall_obj = dir.join("wall.obj");
-    let m = hrrtc_core::mesh::Mesh::cuboid([2.0 * delta, 2.0, 2.0]);
+    let m = hrrtc_core::geometry::mesh::Mesh::cuboid([2.0 * delta, 2.0, 2.0]);
     let mut obj = String::new();
     for v in &m.vertices {
         obj += &format!("v {} {} {}\n", v.x, v.y, v.z);

@@ -10,7 +10,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use hrrtc_core::collision::{CollisionWorld, Obstacle};
+use hrrtc_core::geometry::collision::{CollisionWorld, Obstacle};
 use hrrtc_core::na::{Translation3, Vector3};
 use hrrtc_core::planner::{PlannerBase, PlannerSettings, Problem};
 use hrrtc_core::scene::{PassageProgress, Scene};

@@ -10,7 +10,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
-use hrrtc_core::planner::{InteractivePlanner, Planner, Problem};
+use hrrtc_core::contact::InteractivePlanner;
+use hrrtc_core::planner::{Planner, Problem};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::stats::quantile;
 use hrrtc_link::convert::pose_from_config;

@@ -20,7 +20,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
-use hrrtc_core::planner::{SavedRoadmap, SourceCounters, StoredConfig};
+use hrrtc_core::contact::SourceCounters;
+use hrrtc_core::planner::{SavedRoadmap, StoredConfig};
 use hrrtc_proto::PlannerState;
 use serde::{Deserialize, Serialize};
 

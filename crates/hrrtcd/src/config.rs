@@ -6,10 +6,11 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use hrrtc_core::contact_shooter::{ShooterKind, ShooterParams};
-use hrrtc_core::haptic_sampling::EllipseParams;
-use hrrtc_core::operator::DEFAULT_CONTACT_THRESHOLD;
-use hrrtc_core::planner::{InteractiveSettings, PlannerSettings};
+use hrrtc_core::contact::EllipseParams;
+use hrrtc_core::contact::InteractiveSettings;
+use hrrtc_core::contact::DEFAULT_CONTACT_THRESHOLD;
+use hrrtc_core::contact::{ShooterKind, ShooterParams};
+use hrrtc_core::planner::PlannerSettings;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::Real;
 use hrrtc_link::convert::wide;

@@ -6,7 +6,7 @@
 //! ellipse, computed once here: the planner samples it, and the feedback
 //! shows that same ellipse. It answers every state with one feedback message
 //! (mode, contact plane, ellipse, guidance force), the mode being the
-//! planner's own decision ([`hrrtc_core::planner::mode_for`]), and declares
+//! planner's own decision ([`hrrtc_core::contact::mode_for`]), and declares
 //! the link stale when states stop coming, which puts the planner in machine
 //! mode.
 
@@ -15,9 +15,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Sender, TrySendError};
-use hrrtc_core::contact_shooter::ShooterKind;
-use hrrtc_core::operator::{DeviceReading, OperatorState};
-use hrrtc_core::planner::{self, mode_for};
+use hrrtc_core::contact::ShooterKind;
+use hrrtc_core::contact::{self, mode_for};
+use hrrtc_core::contact::{DeviceReading, OperatorState};
 use hrrtc_link::convert::{config_from_pose, unit3, vec3, vector, wide};
 use hrrtc_proto::{ContactPlane, Ellipse, Feedback, Link, Message, Mode, PlannerState};
 
@@ -118,9 +118,9 @@ impl OperatorThread {
             PlannerState::Paused => Mode::Paused,
             PlannerState::Solved => Mode::Guiding,
             PlannerState::Running => match mode_for(op, kind, params.alpha) {
-                planner::Mode::Contact => Mode::Contact,
-                planner::Mode::Operator => Mode::Operator,
-                planner::Mode::Random => Mode::Random,
+                contact::Mode::Contact => Mode::Contact,
+                contact::Mode::Operator => Mode::Operator,
+                contact::Mode::Random => Mode::Random,
             },
         };
         let in_contact = op.filter(|_| mode == Mode::Contact);

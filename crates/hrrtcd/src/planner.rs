@@ -14,8 +14,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
-use hrrtc_core::operator::OperatorState;
-use hrrtc_core::planner::{InteractivePlanner, Planner, PlannerBase, Problem, SourceCounters};
+use hrrtc_core::contact::OperatorState;
+use hrrtc_core::contact::{InteractivePlanner, SourceCounters};
+use hrrtc_core::planner::{Planner, PlannerBase, Problem};
 use hrrtc_link::convert::{pose_from_config, waypoint_source, wide};
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
 use hrrtc_proto::{ErrorCode, Path, PlannerState, SourceCounts, Sources, Status};
@@ -679,7 +680,7 @@ fn delta_ends(
 }
 
 fn sources(c: &SourceCounters) -> Sources {
-    let one = |s: &hrrtc_core::planner::SourceCounter| SourceCounts {
+    let one = |s: &hrrtc_core::contact::SourceCounter| SourceCounts {
         drawn: s.drawn,
         accepted: s.accepted,
         rejected: s.rejected,

@@ -5,7 +5,7 @@
 //! Meshes are numbered in the scene's order: the part first when it is a
 //! mesh, then each mesh obstacle.
 
-use hrrtc_core::collision::Solid;
+use hrrtc_core::geometry::collision::Solid;
 use hrrtc_core::na::Point3;
 use hrrtc_core::planner::PlannerSettings;
 use hrrtc_core::scene::Scene;

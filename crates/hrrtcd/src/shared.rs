@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Arc, Condvar, Mutex, RwLock};
 use std::time::Instant;
 
-use hrrtc_core::operator::{ContactDetector, DEFAULT_CONTACT_THRESHOLD};
+use hrrtc_core::contact::{ContactDetector, DEFAULT_CONTACT_THRESHOLD};
 use hrrtc_core::roadmap::NodeSource;
 use hrrtc_core::scene::Scene;
 use hrrtc_core::Config;

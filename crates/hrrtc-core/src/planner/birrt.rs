@@ -4,7 +4,7 @@
 //! the first collision) and tries to join the two new nodes.
 
 use super::{Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
-use crate::collision::CollisionWorld;
+use crate::geometry::collision::CollisionWorld;
 use crate::Config;
 
 pub struct BiRrt {

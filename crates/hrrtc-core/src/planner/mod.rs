@@ -8,25 +8,20 @@
 //! on the checker, the start and goal nodes and the roadmap being grown, and offers the two ways a configuration enters the roadmap:
 //! `extend` (RRT's steering towards a sample, keeping the valid part) and
 //! `add_configuration` (the paper's Add_Tree). `Rrt` and `BiRrt` are the
-//! automatic planners; `InteractivePlanner` (the paper's Algorithm 2) builds
-//! on BiRRT and the same base.
+//! automatic planners; the paper's `InteractivePlanner` (Algorithm 2, in
+//! [`crate::contact`]) builds on BiRRT and the same base.
 
 mod birrt;
-mod interactive;
 mod rrt;
 mod saved;
 
 use std::time::{Duration, Instant};
 
 pub use birrt::BiRrt;
-pub use interactive::{
-    check_alpha, mode_for, InteractivePlanner, InteractiveSettings, Mode, SourceCounter,
-    SourceCounters,
-};
 pub use rrt::Rrt;
 pub use saved::{config_of_saved, saved_config, RestoreError, SavedRoadmap, StoredConfig};
 
-use crate::collision::CollisionWorld;
+use crate::geometry::collision::CollisionWorld;
 use crate::path::{self, Path};
 use crate::rng::Rng;
 use crate::roadmap::{NodeId, NodeSource, Roadmap};

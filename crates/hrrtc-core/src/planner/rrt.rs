@@ -1,7 +1,7 @@
 //! RRT with goal bias (LaValle 1998): one tree grown from the start.
 
 use super::{Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
-use crate::collision::CollisionWorld;
+use crate::geometry::collision::CollisionWorld;
 
 pub struct Rrt {
     base: PlannerBase,

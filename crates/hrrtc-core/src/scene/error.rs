@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use crate::mesh::MeshError;
+use crate::geometry::mesh::MeshError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {

@@ -12,8 +12,8 @@ pub use error::SceneError;
 use file::{PoseRecord, SceneFile, ShapeRecord};
 pub use passage::{Passage, PassageProgress};
 
-use crate::collision::{CollisionWorld, Obstacle, Solid};
-use crate::mesh::Mesh;
+use crate::geometry::collision::{CollisionWorld, Obstacle, Solid};
+use crate::geometry::mesh::Mesh;
 use crate::na::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use crate::space::ConfigSpace;
 use crate::{Config, Real};

@@ -16,7 +16,7 @@
 
 use std::collections::HashMap;
 
-use crate::mesh::Mesh;
+use crate::geometry::mesh::Mesh;
 use crate::Real;
 
 /// A signed volume smaller than this times area^(3/2) counts as zero (a

@@ -7,15 +7,15 @@
 //! together: a pair of nodes is opened only if the first node's box, moved
 //! into the second mesh's frame, comes within the margin of the second's,
 //! so the work follows the region where the surfaces meet. Leaves are
-//! tested exactly ([`crate::triangle_distance`]).
+//! tested exactly ([`crate::geometry::triangle_distance`]).
 //!
 //! `pose` always places mesh `a` in the frame of mesh `b`.
 
 use std::cell::Cell;
 
+use crate::geometry::obb_tree::ObbTree;
+use crate::geometry::triangle_distance::{self as td, Tri, V};
 use crate::na::{Isometry3, Point3};
-use crate::obb_tree::ObbTree;
-use crate::triangle_distance::{self as td, Tri, V};
 use crate::Real;
 
 /// The closest pair of triangles of two meshes.
@@ -118,7 +118,7 @@ pub fn within_pairs(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Mesh;
+    use crate::geometry::mesh::Mesh;
     use crate::na::{Translation3, UnitQuaternion, Vector3};
     use parry3d::query;
     use parry3d::shape::TriMesh;

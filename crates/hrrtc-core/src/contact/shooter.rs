@@ -22,10 +22,10 @@
 use parry3d::bounding_volume::Aabb;
 use parry3d::query::Ray;
 
-use crate::collision::CollisionWorld;
-use crate::haptic_sampling::Ellipse;
+use super::ellipse::Ellipse;
+use super::surface::{contact_point, tangent_of, Contact, CONTACT_POINT_BAND};
+use crate::geometry::collision::CollisionWorld;
 use crate::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use crate::operator::{contact_point, tangent_of, Contact, CONTACT_POINT_BAND};
 use crate::rng::Rng;
 use crate::validation::Validator;
 use crate::{Config, Real};
@@ -133,7 +133,8 @@ impl ContactShooter {
         }
     }
 
-    /// Draws one contact configuration (Algorithm 1, line 7): for H-RRT-C a
+    /// Draws one contact configuration (Algorithm 1, line 7, called from
+    /// [`super::haptic_sampling`]): for H-RRT-C a
     /// point of `ellipse`, HapticSampling's ellipse for `contact` (without
     /// one, nothing is drawn: `Rejection::NoPoint`).
     pub fn shoot(

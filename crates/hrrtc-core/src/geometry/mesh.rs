@@ -162,7 +162,7 @@ impl Mesh {
     ///
     /// STL lists every corner once per triangle that meets there, and many
     /// exporters write the same corner with a last digit of difference; the
-    /// solidity test ([`crate::solidity`]) needs triangles that share an
+    /// solidity test ([`crate::geometry::solidity`]) needs triangles that share an
     /// edge to share its vertex indices, and the contact point needs each
     /// corner once.
     pub fn weld(&mut self) {

@@ -4,7 +4,7 @@
 //!
 //! Each iteration, with the latest operator state:
 //! - in contact (and with a contact shooter): HapticSampling draws a contact
-//!   configuration (Algorithm 1, in `haptic_sampling` and `contact_shooter`)
+//!   configuration (Algorithm 1, [`haptic_sampling`])
 //!   and Add_Tree inserts it (`PlannerBase::add_configuration`);
 //! - otherwise a ~ U(0, 1): a ≤ α is machine mode: a random configuration
 //!   drives one BiRRT iteration (extend the start and goal trees towards it,
@@ -16,11 +16,12 @@
 //! q_device makes an idle iteration, counted apart. Without an operator state
 //! (no device, or a stale link) every iteration is a machine one.
 
-use super::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
-use crate::collision::CollisionWorld;
-use crate::contact_shooter::{ContactShooter, Rejection, ShooterKind, ShooterParams};
-use crate::haptic_sampling::{Ellipse, EllipseParams};
-use crate::operator::OperatorState;
+use super::ellipse::{Ellipse, EllipseParams};
+use super::haptic_sampling::haptic_sampling;
+use super::operator::OperatorState;
+use super::shooter::{ContactShooter, Rejection, ShooterKind, ShooterParams};
+use crate::geometry::collision::CollisionWorld;
+use crate::planner::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
 use crate::rng::Rng;
 use crate::roadmap::NodeSource;
 use crate::{Config, Real};
@@ -216,18 +217,22 @@ impl InteractivePlanner {
             .flatten()
     }
 
+    /// Lines 2–4 of Algorithm 2: HapticSampling, then Add_Tree.
     fn contact_iteration(&mut self, state: OperatorState) {
-        let Some(contact) = state.contact else { return };
+        if state.contact.is_none() {
+            return;
+        }
         self.mode = Some(Mode::Contact);
         self.counters.contact.drawn += 1;
         let base = self.birrt.base_mut();
-        let shot = self.shooter.shoot(
-            &contact,
-            state.ellipse.as_ref(),
-            &state.q_device,
+        let Some(shot) = haptic_sampling(
+            &state,
+            &self.shooter,
             &base.validator,
             &mut self.contact_rng,
-        );
+        ) else {
+            return;
+        };
         match shot.outcome {
             Ok(q)
                 if base
@@ -303,6 +308,10 @@ impl Planner for InteractivePlanner {
         self.birrt.base_mut()
     }
 
+    /// Algorithm 2, one turn of its loop: contact sampling in contact
+    /// (lines 2–4), otherwise the draw a (line 6) picks machine mode, a
+    /// random configuration (lines 7–9), or human mode, q_device (lines
+    /// 10–12).
     fn step(&mut self) {
         if self.birrt.base().solved() {
             return;

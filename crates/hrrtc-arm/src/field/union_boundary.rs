@@ -21,9 +21,11 @@
 
 use parry3d::bounding_volume::Aabb;
 
-use crate::collision::{CollisionWorld, Obstacle};
-use crate::na::{Isometry3, Matrix3, Point2, Point3, Rotation3, UnitQuaternion, Vector2, Vector3};
-use crate::Real;
+use hrrtc_core::geometry::collision::{CollisionWorld, Obstacle};
+use hrrtc_core::na::{
+    Isometry3, Matrix3, Point2, Point3, Rotation3, UnitQuaternion, Vector2, Vector3,
+};
+use hrrtc_core::Real;
 
 /// How far off a face a point is taken to test what covers the face
 /// (metres): below any wall's thickness, above f32 rounding at metre scale.
@@ -393,8 +395,8 @@ fn crossing(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::boxes as world;
-    use crate::rng::Rng;
+    use hrrtc_core::geometry::collision::boxes as world;
+    use hrrtc_core::rng::Rng;
 
     /// A tube along x (|x| ≤ 0.2) with a 6 cm square channel, from four
     /// blocks the way the narrow-tunnels scene builds it (top and bottom
@@ -470,7 +472,7 @@ mod tests {
 
     #[test]
     fn a_sharp_uncovered_wedge_is_found_at_its_apex() {
-        use crate::collision::{Obstacle, Solid};
+        use hrrtc_core::geometry::collision::{Obstacle, Solid};
         // The top face of a slab (z = 0) covered by two turned boxes except
         // for a 20° wedge from the origin between 12.5° and 32.5°, which no
         // one of eight directions 45° apart looks into.

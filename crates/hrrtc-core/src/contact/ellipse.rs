@@ -1,6 +1,8 @@
-//! HapticSampling, the paper's Algorithm 1 (section II-C): the operator's
-//! force and motion in contact shape the ellipse 𝓔 in which contact
-//! configurations are drawn.
+//! The sampling ellipse 𝓔 of HapticSampling (paper, section II-C, Algorithm
+//! 1 lines 2–6): the operator's force and motion in contact shape the
+//! ellipse in which contact configurations are drawn. Equations 1, 2 and 3
+//! are one function each, in the paper's order: [`phi`], [`axis_ratio`],
+//! [`theta`]; [`haptic_ellipse`] composes them.
 //!
 //! - Equation 1: φ = acos(f_u · n / ‖f_u‖), with n the normal taken towards
 //!   the surface, so φ = 0 when the operator pushes straight into it.
@@ -17,8 +19,8 @@
 
 use std::f64::consts::PI;
 
+use super::surface::Contact;
 use crate::na::{Point3, Unit, Vector3};
-use crate::operator::Contact;
 use crate::rng::Rng;
 use crate::Real;
 
@@ -137,6 +139,13 @@ pub fn phi(force: &Vector3<Real>, normal: &Unit<Vector3<Real>>) -> Real {
     (f.dot(&towards_surface) / norm).clamp(-1.0, 1.0).acos() as Real
 }
 
+/// Equation 2: b_a = exp(2φ), s_a = 1 / b_a. Only the ratio of the axes,
+/// b_a / s_a = exp(4φ), shapes the ellipse, since its area is set apart by
+/// the force; computed as one exponential so that the ratio is exact.
+pub fn axis_ratio(phi: Real) -> Real {
+    (4.0 * phi).exp()
+}
+
 /// ‖f‖ without overflow: in f32 the squares of a 2·10¹⁹ N force are
 /// infinite, which would give the smallest ellipse instead of the largest.
 fn magnitude(f: &Vector3<Real>) -> Real {
@@ -160,7 +169,7 @@ pub fn theta(delta_p: &Vector3<Real>, contact: &Contact, min_motion: Real) -> Op
 }
 
 /// HapticSampling's ellipse for the current contact (Algorithm 1, lines
-/// 2–6). `last_theta` is kept when Δ_t gives no direction; the θ used is
+/// 2–6: equations 1, 2 and 3, and the area from ‖f_u‖). `last_theta` is kept when Δ_t gives no direction; the θ used is
 /// returned in the ellipse.
 pub fn haptic_ellipse(contact: &Contact, params: &EllipseParams, last_theta: Real) -> Ellipse {
     // Lines 2–4: f_u, n_c and Δp come with the contact.
@@ -172,8 +181,8 @@ pub fn haptic_ellipse(contact: &Contact, params: &EllipseParams, last_theta: Rea
     } else {
         0.0
     };
-    let ratio = (4.0 * phi).exp(); // b_a / s_a = exp(2φ) / exp(−2φ)
-                                   // Line 6 and equation 3.
+    let ratio = axis_ratio(phi);
+    // Line 6 and equation 3.
     let theta = if params.use_theta {
         theta(&contact.delta_p, contact, params.min_motion).unwrap_or(last_theta)
     } else {

@@ -3,7 +3,7 @@
 //!
 //! This is the "pointshell" half of McNeely, Puterbaugh and Troy's
 //! voxmap-pointshell haptic rendering (SIGGRAPH 1999): the static scene is a
-//! [`DistanceField`](crate::distance_field::DistanceField) and the moving part
+//! [`DistanceField`](crate::field::distance_field::DistanceField) and the moving part
 //! is a cloud of surface points, so a contact query costs one field lookup
 //! per point whatever the meshes' complexity.
 //!
@@ -16,9 +16,9 @@
 
 use std::collections::HashMap;
 
-use crate::mesh::Mesh;
-use crate::na::{Point3, Unit, Vector3};
-use crate::Real;
+use hrrtc_core::geometry::mesh::Mesh;
+use hrrtc_core::na::{Point3, Unit, Vector3};
+use hrrtc_core::Real;
 
 /// The shell point spacing used by [`PointShell::for_part`] (metres).
 pub const DEFAULT_SPACING: Real = 0.005;

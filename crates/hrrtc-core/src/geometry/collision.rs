@@ -3,10 +3,10 @@
 //! A bounding-volume hierarchy over the obstacles' world boxes is the broad
 //! phase, so a check costs according to the geometry near the part, not to the
 //! number of obstacles. The narrow phase is parry3d's exact tests where a box
-//! is involved, and a traversal of both triangle trees ([`crate::mesh_pair`])
+//! is involved, and a traversal of both triangle trees ([`crate::geometry::mesh_pair`])
 //! between meshes. Surface tests alone miss a part wholly inside a solid
 //! (or a solid wholly inside the part), so solids are also tested for
-//! containment; which meshes are solids is [`crate::solidity`]'s decision.
+//! containment; which meshes are solids is [`crate::geometry::solidity`]'s decision.
 //!
 //! An obstacle may carry a margin: it then stands for every point within
 //! that distance of it, exactly (the distance between the triangles), which
@@ -22,12 +22,12 @@ use parry3d::query;
 
 use parry3d::shape::{Cuboid, SharedShape, TriMesh, TriMeshFlags};
 
-use crate::mesh::Mesh;
-use crate::mesh_pair;
+use crate::geometry::mesh::Mesh;
+use crate::geometry::mesh_pair;
+use crate::geometry::obb_tree::ObbTree;
+use crate::geometry::solidity::{self, Solidity};
+use crate::geometry::triangle_distance as td;
 use crate::na::{Isometry3, Point3, Unit, Vector3};
-use crate::obb_tree::ObbTree;
-use crate::solidity::{self, Solidity};
-use crate::triangle_distance as td;
 use crate::{Config, Real};
 
 /// One connected piece of a solid, for the containment test: parry3d's
@@ -542,9 +542,9 @@ fn barycentric(t: &td::Tri, p: &td::V) -> [f64; 3] {
 }
 
 /// A world of axis-aligned boxes (full sizes, centres) around a 0.1 m cube,
-/// for the unit tests of the queries built on worlds.
-#[cfg(test)]
-pub(crate) fn boxes(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {
+/// for the unit tests of the queries built on worlds (here and in the
+/// arm's distance field).
+pub fn boxes(specs: &[([Real; 3], [Real; 3])]) -> CollisionWorld {
     let obstacles = specs
         .iter()
         .enumerate()

@@ -22,7 +22,7 @@
 //! edges and corners (tested below). The sign is right wherever a plate is at
 //! least two cells thick. Distances are negative inside an obstacle. Inside a
 //! pile of boxes the depth is the distance to the pile's boundary: the parts
-//! of the boxes' faces no other solid covers ([`crate::union_boundary`]), so
+//! of the boxes' faces no other solid covers ([`crate::field::union_boundary`]), so
 //! neither the seam between two abutting pieces of a wall nor a face covered
 //! in part (a tube's block over its neighbours) misleads it. A mesh's own
 //! surface counts whole: where two obstacles overlap, the depth may be
@@ -31,12 +31,12 @@
 
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
 
-use crate::collision::CollisionWorld;
-use crate::na::{Point3, Unit, Vector3};
-use crate::point_shell::PointShell;
-use crate::space::ConfigSpace;
-use crate::union_boundary::UnionBoundary;
-use crate::{Config, Real};
+use crate::field::point_shell::PointShell;
+use crate::field::union_boundary::UnionBoundary;
+use hrrtc_core::geometry::collision::CollisionWorld;
+use hrrtc_core::na::{Point3, Unit, Vector3};
+use hrrtc_core::space::ConfigSpace;
+use hrrtc_core::{Config, Real};
 
 /// Cells along a brick's edge.
 pub const BRICK: usize = 8;
@@ -522,9 +522,9 @@ pub fn exact_distance(world: &CollisionWorld, p: &Point3<Real>) -> Real {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::boxes;
-    use crate::mesh::Mesh;
-    use crate::rng::Rng;
+    use hrrtc_core::geometry::collision::boxes;
+    use hrrtc_core::geometry::mesh::Mesh;
+    use hrrtc_core::rng::Rng;
 
     fn region(h: Real) -> Aabb {
         Aabb::new(Point3::new(-h, -h, -h), Point3::new(h, h, h))

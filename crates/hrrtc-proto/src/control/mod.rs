@@ -1,6 +1,8 @@
 //! The control socket's requests and replies, one file per part of the
 //! exchange (being split out of one file; see issue 21).
 
+mod params;
 mod request;
 
+pub use params::{ContactRule, ParamValues, Params, Shooter};
 pub use request::*;

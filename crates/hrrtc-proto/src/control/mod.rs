@@ -2,9 +2,11 @@
 //! exchange (being split out of one file; see issue 21).
 
 mod error;
+mod hello;
 mod params;
 mod request;
 
 pub use error::{ErrorCode, Rejection, ReplyError};
+pub use hello::HelloInfo;
 pub use params::{ContactRule, ParamValues, Params, Shooter};
 pub use request::*;

@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{ErrorCode, Rejection, ReplyError};
+use super::hello::{validate_hello_info, HelloInfo};
 use super::params::{validate_param_values, ParamValues, Params, Shooter};
 use crate::codec::{clip, from_body, read_head, wire::Wire, DecodeError, Head, Loose, Message};
 use crate::scene::{validate_chunk, validate_scene, MeshChunk, SceneInfo};
@@ -192,17 +193,6 @@ impl Response {
             Response::GetMesh(_) => "get_mesh",
         }
     }
-}
-
-/// The result of `hello`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HelloInfo {
-    /// The protocol version the daemon speaks, [`crate::PROTOCOL_VERSION`].
-    pub protocol: u16,
-    /// The daemon's name and version, e.g. `"hrrtcd 0.1.0"`.
-    pub server: String,
-    /// The loaded scene's name, `None` before any `load_scene`.
-    pub scene: Option<String>,
 }
 
 /// Decodes a control request, or says what to reply to a frame that is not
@@ -424,13 +414,7 @@ impl Message for Reply {
     fn validate(&self) -> Result<(), Invalid> {
         match &self.outcome {
             Err(e) => check::text("error.message", &e.message, true),
-            Ok(Response::Hello(h)) => {
-                check::text("result.server", &h.server, false)?;
-                match &h.scene {
-                    Some(scene) => check::text("result.scene", scene, false),
-                    None => Ok(()),
-                }
-            }
+            Ok(Response::Hello(h)) => validate_hello_info(h).map_err(in_result),
             Ok(Response::GetParams(p)) => validate_param_values(p).map_err(in_result),
             Ok(Response::GetStatus(s)) => validate_status(s).map_err(in_result),
             Ok(Response::GetPath(p)) => validate_path(p).map_err(in_result),

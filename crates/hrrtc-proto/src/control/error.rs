@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Reply;
+use super::reply::Reply;
 use crate::codec::{clip, DecodeError};
 
 /// A structured error: a code to act on and a message for a person.

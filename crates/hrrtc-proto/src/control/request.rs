@@ -1,17 +1,13 @@
-//! The control socket: a client's [`Request`] and the daemon's [`Reply`].
-//! A ZeroMQ REP socket must answer every request before it can take the
-//! next, so [`decode_request`] turns any frame, however malformed, into either
-//! a request or a [`Rejection`] that carries the structured error reply to
-//! send back.
+//! A client's request: the envelope `{v, id, cmd, ...arguments}` (PROTOCOL.md
+//! section 10), the twelve commands with the argument keys each takes, and
+//! [`decode_request`], which reads any frame, however malformed, into either
+//! a request or the [`Rejection`] to answer it with.
 
 use serde::{Deserialize, Serialize};
 
-use super::error::{ErrorCode, Rejection, ReplyError};
-use super::hello::{validate_hello_info, HelloInfo};
-use super::params::{validate_param_values, ParamValues, Params, Shooter};
+use super::error::{ErrorCode, Rejection};
+use super::params::{Params, Shooter};
 use crate::codec::{clip, from_body, read_head, wire::Wire, DecodeError, Head, Loose, Message};
-use crate::scene::{validate_chunk, validate_scene, MeshChunk, SceneInfo};
-use crate::stream::{validate_path, validate_status, Path, Status};
 use crate::validate::{self as check, invalid, Invalid, Problem};
 
 /// A request: the client's `id`, echoed in the reply, and the command.
@@ -45,22 +41,24 @@ pub enum Command {
     Pause,
     /// Discards the roadmap and the solution; the scene and parameters stay.
     Reset,
-    /// Replies with every planner parameter's value ([`ParamValues`]).
+    /// Replies with every planner parameter's value
+    /// ([`ParamValues`](crate::ParamValues)).
     GetParams,
-    /// Replies with a [`Status`].
+    /// Replies with a [`Status`](crate::Status).
     GetStatus,
-    /// Replies with the solution [`Path`], or `no_path`.
+    /// Replies with the solution [`Path`](crate::Path), or `no_path`.
     GetPath,
     /// Replies, then stops the daemon cleanly.
     Shutdown,
-    /// Replies with the loaded scene ([`SceneInfo`]): its bounds, start,
-    /// goal, part, and the obstacles from number `first` on, as many as fit.
+    /// Replies with the loaded scene ([`SceneInfo`](crate::SceneInfo)): its
+    /// bounds, start, goal, part, and the obstacles from number `first` on,
+    /// as many as fit.
     GetScene {
         #[serde(default)]
         first: u64,
     },
     /// Replies with one chunk of a mesh that `get_scene` names
-    /// ([`MeshChunk`]).
+    /// ([`MeshChunk`](crate::MeshChunk)).
     GetMesh { mesh: u64, chunk: u64 },
 }
 
@@ -120,77 +118,6 @@ impl Command {
             Command::LoadScene { path } => check::text("path", path, false),
             Command::SetParams(p) => p.check(),
             _ => Ok(()),
-        }
-    }
-}
-
-/// The daemon's answer to one request.
-///
-/// On the wire: `{v, id, ok, cmd, error, result}`: a success has `ok` true,
-/// `cmd` the command it answers, `error` nil and `result` a map (empty for
-/// commands that return nothing); a failure has `ok` false, `cmd` nil,
-/// `error` `{code, message}` and `result` nil.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Reply {
-    /// The request's `id`; `None` when the request was too broken to have one.
-    pub id: Option<u64>,
-    pub outcome: Result<Response, ReplyError>,
-}
-
-impl Reply {
-    pub fn ok(id: u64, response: Response) -> Self {
-        Reply {
-            id: Some(id),
-            outcome: Ok(response),
-        }
-    }
-
-    pub fn error(id: Option<u64>, code: ErrorCode, message: impl Into<String>) -> Self {
-        Reply {
-            id,
-            outcome: Err(ReplyError {
-                code,
-                message: message.into(),
-            }),
-        }
-    }
-}
-
-/// What a successful command returns, one variant per command.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Response {
-    Hello(HelloInfo),
-    LoadScene,
-    SetParams,
-    GetParams(ParamValues),
-    Start,
-    Pause,
-    Reset,
-    /// Boxed: a status is several times larger than any other answer.
-    GetStatus(Box<Status>),
-    GetPath(Path),
-    Shutdown,
-    /// Boxed: a page of obstacles is large.
-    GetScene(Box<SceneInfo>),
-    GetMesh(MeshChunk),
-}
-
-impl Response {
-    /// The `cmd` of the command this answers.
-    pub fn command(&self) -> &'static str {
-        match self {
-            Response::Hello(_) => "hello",
-            Response::LoadScene => "load_scene",
-            Response::SetParams => "set_params",
-            Response::GetParams(_) => "get_params",
-            Response::Start => "start",
-            Response::Pause => "pause",
-            Response::Reset => "reset",
-            Response::GetStatus(_) => "get_status",
-            Response::GetPath(_) => "get_path",
-            Response::Shutdown => "shutdown",
-            Response::GetScene(_) => "get_scene",
-            Response::GetMesh(_) => "get_mesh",
         }
     }
 }
@@ -263,123 +190,6 @@ fn request_from(payload: &[u8], head: &Head) -> Result<Request, Rejection> {
     Ok(Request { id, command })
 }
 
-/// The reply as it is laid out on the wire.
-#[derive(Serialize)]
-struct ReplyOut<'a> {
-    id: Option<u64>,
-    ok: bool,
-    cmd: Option<&'static str>,
-    error: Option<&'a ReplyError>,
-    result: Option<ResultOut<'a>>,
-}
-
-#[derive(Serialize)]
-#[serde(untagged)]
-enum ResultOut<'a> {
-    Hello(&'a HelloInfo),
-    Params(&'a ParamValues),
-    Status(&'a Status),
-    Path(&'a Path),
-    Scene(&'a SceneInfo),
-    Mesh(&'a MeshChunk),
-    Nothing(Nothing),
-}
-
-/// The empty map of commands that return nothing.
-#[derive(Serialize, Deserialize)]
-struct Nothing {}
-
-#[derive(Deserialize)]
-struct ReplyIn<R> {
-    id: Option<u64>,
-    ok: bool,
-    error: Option<ReplyError>,
-    result: Option<R>,
-}
-
-impl Serialize for Reply {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let (ok, cmd, error, result) = match &self.outcome {
-            Err(e) => (false, None, Some(e), None),
-            Ok(r) => {
-                let result = match r {
-                    Response::Hello(h) => ResultOut::Hello(h),
-                    Response::GetParams(p) => ResultOut::Params(p),
-                    Response::GetStatus(st) => ResultOut::Status(st),
-                    Response::GetPath(p) => ResultOut::Path(p),
-                    Response::GetScene(s) => ResultOut::Scene(s),
-                    Response::GetMesh(m) => ResultOut::Mesh(m),
-                    _ => ResultOut::Nothing(Nothing {}),
-                };
-                (true, Some(r.command()), None, Some(result))
-            }
-        };
-        ReplyOut {
-            id: self.id,
-            ok,
-            cmd,
-            error,
-            result,
-        }
-        .serialize(s)
-    }
-}
-
-impl Reply {
-    fn from_wire(payload: &[u8], head: &Head) -> Result<Reply, DecodeError> {
-        fn read<R: serde::de::DeserializeOwned>(
-            payload: &[u8],
-            wrap: impl FnOnce(R) -> Response,
-        ) -> Result<Reply, DecodeError> {
-            let r: ReplyIn<R> = from_body(Reply::KIND, payload)?;
-            let outcome = match (r.ok, r.error, r.result) {
-                (true, None, Some(result)) => Ok(wrap(result)),
-                (false, Some(error), _) => Err(error),
-                (true, ..) => {
-                    return Err(DecodeError::undecodable(
-                        Reply::KIND,
-                        "`ok` is true but `result` is nil or `error` is not",
-                    ))
-                }
-                (false, None, _) => {
-                    return Err(DecodeError::undecodable(
-                        Reply::KIND,
-                        "`ok` is false and `error` is nil",
-                    ))
-                }
-            };
-            Ok(Reply { id: r.id, outcome })
-        }
-        let nothing = |response: Response| move |_: Nothing| response;
-        match Loose::text(&head.cmd) {
-            // An error reply names no command.
-            None => read(payload, |_: Nothing| Response::Shutdown).and_then(|r| match r.outcome {
-                Err(_) => Ok(r),
-                Ok(_) => Err(DecodeError::undecodable(
-                    Reply::KIND,
-                    "a successful reply without a string `cmd`",
-                )),
-            }),
-            Some("hello") => read(payload, Response::Hello),
-            Some("get_params") => read(payload, Response::GetParams),
-            Some("get_status") => read(payload, Response::GetStatus),
-            Some("get_path") => read(payload, Response::GetPath),
-            Some("get_scene") => read(payload, |s| Response::GetScene(Box::new(s))),
-            Some("get_mesh") => read(payload, Response::GetMesh),
-            Some("load_scene") => read(payload, nothing(Response::LoadScene)),
-            Some("set_params") => read(payload, nothing(Response::SetParams)),
-            Some("start") => read(payload, nothing(Response::Start)),
-            Some("pause") => read(payload, nothing(Response::Pause)),
-            Some("reset") => read(payload, nothing(Response::Reset)),
-            Some("shutdown") => read(payload, nothing(Response::Shutdown)),
-            Some(other) => Err(DecodeError::undecodable(
-                Reply::KIND,
-                format!("a reply to unknown command {:?}", clip(other, 64)),
-            )),
-        }
-    }
-}
-
 impl Wire for Request {
     fn to_body(&self) -> Result<Vec<u8>, rmp_serde::encode::Error> {
         crate::codec::to_body(self)
@@ -398,41 +208,11 @@ impl Message for Request {
     }
 }
 
-impl Wire for Reply {
-    fn to_body(&self) -> Result<Vec<u8>, rmp_serde::encode::Error> {
-        crate::codec::to_body(self)
-    }
-
-    fn from_body(payload: &[u8], head: &Head) -> Result<Self, DecodeError> {
-        Reply::from_wire(payload, head)
-    }
-}
-
-impl Message for Reply {
-    const KIND: &'static str = "reply";
-
-    fn validate(&self) -> Result<(), Invalid> {
-        match &self.outcome {
-            Err(e) => check::text("error.message", &e.message, true),
-            Ok(Response::Hello(h)) => validate_hello_info(h).map_err(in_result),
-            Ok(Response::GetParams(p)) => validate_param_values(p).map_err(in_result),
-            Ok(Response::GetStatus(s)) => validate_status(s).map_err(in_result),
-            Ok(Response::GetPath(p)) => validate_path(p).map_err(in_result),
-            Ok(Response::GetScene(s)) => validate_scene(s).map_err(in_result),
-            Ok(Response::GetMesh(m)) => validate_chunk(m).map_err(in_result),
-            Ok(_) => Ok(()),
-        }
-    }
-}
-
-fn in_result(mut e: Invalid) -> Invalid {
-    e.field = format!("result.{}", e.field);
-    e
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::Response;
+    use crate::stream::Path;
 
     #[test]
     fn every_command_name_is_known_and_matches_its_variant() {

@@ -1,6 +1,8 @@
 //! The PUB/SUB streams' messages, one file per message (being split out of
 //! one file; see issue 21).
 
+mod device;
 mod status;
 
+pub use device::{seq_gap, Contact, DeviceState};
 pub use status::*;

@@ -9,76 +9,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::device::DeviceState;
 use crate::codec::{decode, plain_message, split_frames, DecodeError, StreamMessage};
 use crate::geometry::{Pose, Vec3};
 use crate::topic::Topic;
 use crate::validate::{self as check, invalid, Invalid, Problem};
-use crate::SCENE_FRAME;
-
-/// What the device knows, published at the device rate: the paper's
-/// `q_device` and the operator's force `f_u`. The contact and `Δp` that the
-/// device may also report are informative: the daemon finds the contact
-/// from its own geometry of the scene (the one its roadmap is valid in) and
-/// takes `Δp` from consecutive poses.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DeviceState {
-    /// The frame of every pose and vector here; [`SCENE_FRAME`].
-    pub frame_id: String,
-    /// One more than in the device's previous state; a restarted device may
-    /// start again from 0.
-    pub seq: u64,
-    /// When the state was sampled (s, the device's monotonic clock).
-    pub t: f64,
-    /// The pose of the virtual part that the operator moves (`q_device`),
-    /// after the device's own collision response: it does not penetrate.
-    pub pose: Pose,
-    /// The pose of the operator's handle, to which the part is coupled; it
-    /// may penetrate obstacles while the part stays in contact.
-    pub handle: Pose,
-    /// The force the operator applies to the part (N), `f_u`.
-    pub force: Vec3,
-    /// The torque the operator applies to the part (N·m), about its origin.
-    pub torque: Vec3,
-    /// Informative: the device's own first contact of the part with an
-    /// obstacle, `None` in free space or when the device does not detect
-    /// contact. Validated, logged, not planned on.
-    #[serde(default)]
-    pub contact: Option<Contact>,
-    /// Informative: the part's position minus its position in the previous
-    /// state (m), as the device measured it. Validated, not planned on.
-    #[serde(default)]
-    pub delta_p: Option<Vec3>,
-}
-
-impl DeviceState {
-    /// The part held still at `pose` in the scene frame, the handle on it,
-    /// no force and no contact: what a device at rest sends.
-    pub fn resting(seq: u64, t: f64, pose: Pose) -> DeviceState {
-        DeviceState {
-            frame_id: "scene".into(),
-            seq,
-            t,
-            pose,
-            handle: pose,
-            force: [0.0; 3],
-            torque: [0.0; 3],
-            contact: None,
-            delta_p: None,
-        }
-    }
-}
-
-/// A contact of the part with an obstacle.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Contact {
-    /// The contact point on the obstacle's surface (m).
-    pub point: Vec3,
-    /// The obstacle's surface normal at the point, unit, pointing out of the
-    /// obstacle (towards the part), `n_c`.
-    pub normal: Vec3,
-    /// How far the part's collision model penetrates the obstacle (m, ≥ 0).
-    pub depth: f64,
-}
 
 /// The daemon's answer to one device state: the force and torque for the
 /// device to add to what the operator feels, and what the planner is doing.
@@ -360,7 +295,7 @@ pub struct Dropped {
     pub bad_version: u64,
     pub invalid: u64,
     pub oversized: u64,
-    /// Device states missing from the `seq` sequence (see [`seq_gap`]).
+    /// Device states missing from the `seq` sequence (see [`seq_gap`](super::seq_gap)).
     pub seq_gaps: u64,
 }
 
@@ -388,17 +323,6 @@ impl Dropped {
         ]
         .iter()
         .fold(0u64, |a, &b| a.saturating_add(b))
-    }
-}
-
-/// How many device states went missing between two received in a row: the
-/// daemon applies it to every state it receives, including those it drains
-/// past to reach the newest. A `seq` that does not increase means the device
-/// restarted, and counts no gap.
-pub fn seq_gap(previous: Option<u64>, next: u64) -> u64 {
-    match previous {
-        Some(p) if next > p => next - p - 1,
-        _ => 0,
     }
 }
 
@@ -476,32 +400,6 @@ pub fn decode_event<F: AsRef<[u8]>>(frames: &[F]) -> Result<Event, DecodeError> 
         Topic::Roadmap => Event::Roadmap(decode(payload)?),
         Topic::Path => Event::Path(decode(payload)?),
     })
-}
-
-fn validate_device_state(s: &DeviceState) -> Result<(), Invalid> {
-    check::text("frame_id", &s.frame_id, false)?;
-    if s.frame_id != SCENE_FRAME {
-        return Err(invalid(
-            "frame_id",
-            Problem::UnknownFrame {
-                found: s.frame_id.clone(),
-            },
-        ));
-    }
-    check::non_negative("t", s.t)?;
-    check::pose("pose", &s.pose)?;
-    check::pose("handle", &s.handle)?;
-    check::vector("force", &s.force, check::MAX_FORCE_N)?;
-    check::vector("torque", &s.torque, check::MAX_TORQUE_NM)?;
-    if let Some(c) = &s.contact {
-        check::position("contact.point", &c.point)?;
-        check::unit_vector("contact.normal", &c.normal)?;
-        check::in_range("contact.depth", c.depth, 0.0, check::MAX_COORDINATE_M)?;
-    }
-    match &s.delta_p {
-        Some(d) => check::position("delta_p", d),
-        None => Ok(()),
-    }
 }
 
 /// A unit normal and a unit direction perpendicular to it (the fields'
@@ -615,15 +513,11 @@ pub(crate) fn validate_path(p: &Path) -> Result<(), Invalid> {
     check::non_negative("time_s", p.time_s)
 }
 
-plain_message!(DeviceState, "device state", validate_device_state);
 plain_message!(Feedback, "feedback", validate_feedback);
 plain_message!(Status, "status", validate_status);
 plain_message!(RoadmapDelta, "roadmap delta", validate_roadmap_delta);
 plain_message!(Path, "path", validate_path);
 
-impl StreamMessage for DeviceState {
-    const TOPIC: Topic = Topic::Device;
-}
 impl StreamMessage for Feedback {
     const TOPIC: Topic = Topic::Feedback;
 }
@@ -661,16 +555,6 @@ mod tests {
             parse(&[0xff, 0xfe]),
             Err(DecodeError::UnknownTopic { .. })
         ));
-    }
-
-    #[test]
-    fn seq_gaps_count_missing_states_and_a_restart_counts_none() {
-        assert_eq!(seq_gap(None, 17), 0);
-        assert_eq!(seq_gap(Some(4), 5), 0);
-        assert_eq!(seq_gap(Some(4), 8), 3);
-        assert_eq!(seq_gap(Some(4), 4), 0);
-        assert_eq!(seq_gap(Some(900), 0), 0);
-        assert_eq!(seq_gap(Some(0), u64::MAX), u64::MAX - 1);
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! one file; see issue 21).
 
 mod device;
+mod feedback;
 mod status;
 
 pub use device::{seq_gap, Contact, DeviceState};
+pub use feedback::{ContactPlane, Ellipse, Feedback, Mode};
 pub use status::*;

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::device::DeviceState;
 use super::feedback::Feedback;
+use super::path::{Path, WaypointSource};
 use crate::codec::{decode, plain_message, split_frames, DecodeError, StreamMessage};
 use crate::geometry::Pose;
 use crate::topic::Topic;
@@ -249,38 +250,6 @@ pub struct RoadmapDelta {
     pub sources: Vec<WaypointSource>,
 }
 
-/// A solution path, published on `path` when found and returned by `get_path`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Path {
-    /// The configurations from start to goal, joined by straight
-    /// translations and shortest-arc rotations.
-    pub waypoints: Vec<Pose>,
-    /// Length in the configuration metric (m): translation plus the part's
-    /// radius times the rotation angle, summed over the segments.
-    pub length: f64,
-    /// Planning time until the solution was found (s).
-    pub time_s: f64,
-    /// Where each waypoint came from, one per waypoint; absent from older
-    /// daemons' paths (then empty).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub sources: Vec<WaypointSource>,
-}
-
-/// Where a path waypoint came from: the start or the goal, one of the
-/// planner's three sources (a random sample, the operator's device
-/// configuration, a contact configuration), or a point the shortcutting
-/// made.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum WaypointSource {
-    Start,
-    Goal,
-    Random,
-    Operator,
-    Contact,
-    Shortcut,
-}
-
 /// Any stream message, as [`decode_event`] returns it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
@@ -342,36 +311,14 @@ fn validate_roadmap_delta(d: &RoadmapDelta) -> Result<(), Invalid> {
     Ok(())
 }
 
-pub(crate) fn validate_path(p: &Path) -> Result<(), Invalid> {
-    if p.waypoints.is_empty() {
-        return Err(invalid("waypoints", Problem::Empty));
-    }
-    check::count("waypoints", p.waypoints.len(), check::MAX_PATH_WAYPOINTS)?;
-    if !p.sources.is_empty() && p.sources.len() != p.waypoints.len() {
-        return Err(invalid(
-            "sources",
-            Problem::Inconsistent("one source per waypoint, or none"),
-        ));
-    }
-    for (i, w) in p.waypoints.iter().enumerate() {
-        check::pose("", w).map_err(|e| invalid(format!("waypoints[{i}]{}", e.field), e.problem))?;
-    }
-    check::non_negative("length", p.length)?;
-    check::non_negative("time_s", p.time_s)
-}
-
 plain_message!(Status, "status", validate_status);
 plain_message!(RoadmapDelta, "roadmap delta", validate_roadmap_delta);
-plain_message!(Path, "path", validate_path);
 
 impl StreamMessage for Status {
     const TOPIC: Topic = Topic::Status;
 }
 impl StreamMessage for RoadmapDelta {
     const TOPIC: Topic = Topic::Roadmap;
-}
-impl StreamMessage for Path {
-    const TOPIC: Topic = Topic::Path;
 }
 
 #[cfg(test)]

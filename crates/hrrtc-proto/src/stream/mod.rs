@@ -4,10 +4,12 @@
 mod device;
 mod feedback;
 mod path;
+mod roadmap;
 mod status;
 
 pub use device::{seq_gap, Contact, DeviceState};
 pub use feedback::{ContactPlane, Ellipse, Feedback, Mode};
 pub(crate) use path::validate_path;
 pub use path::{Path, WaypointSource};
+pub use roadmap::RoadmapDelta;
 pub use status::*;

@@ -1,19 +1,12 @@
-//! The PUB/SUB streams: the device state that a device or VR front end
-//! publishes on topic `device`, and what the daemon publishes for every client
-//! on `feedback`, `status`, `roadmap` and `path`. Each is a two-frame ZeroMQ
-//! message, `[topic, payload]`.
-//!
-//! Times are seconds on the sender's monotonic clock; vectors and poses are in
-//! the scene frame (right-handed, Z up); see `proto/PROTOCOL.md` for rates and
-//! semantics.
+//! `status`: the planner's progress, published at 20 Hz and returned by
+//! `get_status` (PROTOCOL.md section 8), with the counters it carries: the
+//! samples of each source, the inbound messages refused ([`Dropped`]), and
+//! what the guard in front of the sockets ([`Connections`]) and the web
+//! gateway ([`Web`]) let in and turned away.
 
 use serde::{Deserialize, Serialize};
 
-use super::device::DeviceState;
-use super::feedback::Feedback;
-use super::path::Path;
-use super::roadmap::RoadmapDelta;
-use crate::codec::{decode, plain_message, split_frames, DecodeError, StreamMessage};
+use crate::codec::{plain_message, DecodeError, StreamMessage};
 use crate::topic::Topic;
 use crate::validate::{self as check, Invalid};
 
@@ -229,29 +222,6 @@ impl Dropped {
     }
 }
 
-/// Any stream message, as [`decode_event`] returns it.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Event {
-    Device(DeviceState),
-    Feedback(Feedback),
-    Status(Status),
-    Roadmap(RoadmapDelta),
-    Path(Path),
-}
-
-/// Decodes a multipart stream message on any topic, as a client that
-/// subscribes to everything the daemon publishes does.
-pub fn decode_event<F: AsRef<[u8]>>(frames: &[F]) -> Result<Event, DecodeError> {
-    let (topic, payload) = split_frames(frames)?;
-    Ok(match topic {
-        Topic::Device => Event::Device(decode(payload)?),
-        Topic::Feedback => Event::Feedback(decode(payload)?),
-        Topic::Status => Event::Status(decode(payload)?),
-        Topic::Roadmap => Event::Roadmap(decode(payload)?),
-        Topic::Path => Event::Path(decode(payload)?),
-    })
-}
-
 pub(crate) fn validate_status(s: &Status) -> Result<(), Invalid> {
     check::non_negative("t", s.t)?;
     check::non_negative("iterations_per_s", s.iterations_per_s)?;
@@ -273,28 +243,6 @@ impl StreamMessage for Status {
 mod tests {
     use super::*;
     use crate::validate::{invalid, Problem};
-
-    #[test]
-    fn topics_parse_exactly_and_none_is_a_prefix_of_another() {
-        let parse = |frame: &[u8]| split_frames(&[frame, b""]).map(|(t, _)| t);
-        for t in Topic::ALL {
-            assert_eq!(parse(t.as_bytes()), Ok(t));
-            for u in Topic::ALL {
-                assert!(
-                    t == u || !u.as_bytes().starts_with(t.as_bytes()),
-                    "{t:?} {u:?}"
-                );
-            }
-        }
-        assert!(matches!(
-            parse(b"devices"),
-            Err(DecodeError::UnknownTopic { topic }) if topic == "devices"
-        ));
-        assert!(matches!(
-            parse(&[0xff, 0xfe]),
-            Err(DecodeError::UnknownTopic { .. })
-        ));
-    }
 
     #[test]
     fn each_error_is_counted_under_the_counter_it_names() {

@@ -1,0 +1,272 @@
+//! `status`: the planner's progress, published at 20 Hz and returned by
+//! `get_status` (PROTOCOL.md section 8), with the counters it carries: the
+//! samples of each source, the inbound messages refused ([`Dropped`]), and
+//! what the guard in front of the sockets ([`Connections`]) and the web
+//! gateway ([`Web`]) let in and turned away.
+
+use serde::{Deserialize, Serialize};
+
+use crate::codec::{plain_message, DecodeError, StreamMessage};
+use crate::topic::Topic;
+use crate::validate::{self as check, Invalid};
+
+/// The planner's progress, published at [`crate::STATUS_RATE_HZ`] and
+/// returned by `get_status`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Status {
+    /// When the status was taken (s, the daemon's monotonic clock).
+    pub t: f64,
+    pub state: PlannerState,
+    /// Planner iterations since the last start from scratch: the samples
+    /// drawn from the three sources plus the idle iterations
+    /// ([`Sources::unchanged`]).
+    pub iterations: u64,
+    /// Iterations per second over the last status period.
+    pub iterations_per_s: f64,
+    /// Roadmap nodes.
+    pub nodes: u64,
+    /// Roadmap edges, undirected (as the roadmap deltas carry them; the
+    /// paper's tables count each twice).
+    pub edges: u64,
+    /// Connected components of the roadmap.
+    pub components: u64,
+    /// Collision checks, configurations and edge steps together.
+    pub collision_checks: u64,
+    /// The share of random samples outside contact, in [0, 1].
+    pub alpha: f64,
+    /// Whether start and goal are connected.
+    pub solved: bool,
+    pub link: Link,
+    /// Valid device states received since the daemon started.
+    pub device_states: u64,
+    pub sources: Sources,
+    pub dropped: Dropped,
+    /// Planning time since the last start from scratch, pauses excluded (s).
+    pub elapsed_s: f64,
+    /// The loaded scene's name, `None` before any `load_scene`.
+    pub scene: Option<String>,
+    /// The roadmap reached the daemon's node cap (`hrrtcd --max-nodes`):
+    /// planning is paused until a `reset` or a new scene. Absent from
+    /// older daemons' statuses, which is false.
+    #[serde(default)]
+    pub roadmap_full: bool,
+    /// TCP connections to the daemon's three sockets since it started: let
+    /// in, turned away and closed by the guard (PROTOCOL.md section 11).
+    /// Absent from older daemons' statuses.
+    #[serde(default)]
+    pub connections: Connections,
+    /// The web gateway (`hrrtcd --web`): browsers connected, and what it
+    /// refused. Absent from older daemons' statuses; zeros without a
+    /// gateway.
+    #[serde(default)]
+    pub web: Web,
+}
+
+/// What the daemon's web gateway let in, refused and dropped since the
+/// daemon started (PROTOCOL.md section 15).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Web {
+    /// WebSocket clients connected now.
+    pub clients: u64,
+    /// WebSocket connections accepted.
+    pub accepted: u64,
+    /// Connections turned away: over the cap, an HTTP request that is not
+    /// one, or too slow, or a WebSocket from a page of another origin.
+    pub refused: u64,
+    /// WebSocket connections closed for breaking the rules: a broken or
+    /// oversized frame, a text frame, or a client that takes nothing.
+    pub closed: u64,
+    /// Inbound messages dropped: undecodable, invalid, an unknown topic, or
+    /// device states from a tab that does not hold the device.
+    pub dropped_in: u64,
+    /// Outbound messages a slow client never got: replaced by newer ones,
+    /// or roadmap deltas past its queue.
+    pub dropped_out: u64,
+    /// Device states passed on from browsers to the device socket.
+    pub device_states: u64,
+}
+
+/// What the guard in front of the daemon's sockets let in and refused,
+/// summed over the sockets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Connections {
+    /// Connections let in.
+    pub accepted: u64,
+    /// Turned away: a socket or one address at its connection cap.
+    pub refused: u64,
+    /// Closed while still in the handshake, to make room for a newcomer.
+    pub evicted: u64,
+    /// Closed for not finishing the handshake in time.
+    pub handshake_timeouts: u64,
+    /// Closed for a greeting that is not ZMTP 3 with the NULL mechanism.
+    pub greeting: u64,
+    /// Closed for a frame with unknown flags, or a command inside a message.
+    pub flags: u64,
+    /// Closed for a frame or a message over the maximum message size.
+    pub message_bytes: u64,
+    /// Closed for a message of more than 16 frames.
+    pub message_parts: u64,
+    /// Closed for a command over 16 KiB, or a handshake out of order.
+    pub command: u64,
+    /// Closed for a subscription over 256 bytes, or more than 256 of them.
+    pub subscriptions: u64,
+    /// Closed for failing CURVE authentication: a key not on the daemon's
+    /// list, or boxes that do not open.
+    pub authentication: u64,
+}
+
+impl Connections {
+    /// Connections closed for breaking a limit.
+    pub fn cut(&self) -> u64 {
+        self.handshake_timeouts
+            + self.greeting
+            + self.flags
+            + self.message_bytes
+            + self.message_parts
+            + self.command
+            + self.subscriptions
+            + self.authentication
+    }
+}
+
+/// The planner's state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerState {
+    /// No scene, or a scene loaded and not started (or reset).
+    #[default]
+    Idle,
+    Running,
+    Paused,
+    /// A solution was found; planning stopped.
+    Solved,
+}
+
+/// The state of the device link.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Link {
+    /// No valid device state ever received.
+    #[default]
+    Never,
+    /// A valid device state within the last [`crate::LINK_STALE_AFTER_S`].
+    Up,
+    /// None for longer than that: operator and contact sampling pause.
+    Stale,
+}
+
+/// Samples drawn per source of configurations (paper, algorithm 2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Sources {
+    /// The random shooter (`a ≤ α`).
+    pub random: SourceCounts,
+    /// The operator's configuration `q_device` (`a > α`).
+    pub operator: SourceCounts,
+    /// The contact shooter (HapticSampling, in contact).
+    pub contact: SourceCounts,
+    /// Human-mode iterations that drew nothing, because `q_device` had not
+    /// moved by the edge-validation step since the last one drawn.
+    pub unchanged: u64,
+}
+
+/// What became of one source's samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceCounts {
+    /// Samples drawn.
+    pub drawn: u64,
+    /// Samples added to the roadmap.
+    pub accepted: u64,
+    /// Samples refused (in collision, out of bounds, or not connectable).
+    pub rejected: u64,
+}
+
+/// Inbound stream messages the daemon refused, one counter per
+/// [`DecodeError`] variant, and the device states lost in transit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Dropped {
+    pub undecodable: u64,
+    pub unknown_topic: u64,
+    pub bad_version: u64,
+    pub invalid: u64,
+    pub oversized: u64,
+    /// Device states missing from the `seq` sequence (see [`seq_gap`](super::seq_gap)).
+    pub seq_gaps: u64,
+}
+
+impl Dropped {
+    /// Counts one refused message under its error's counter.
+    pub fn count(&mut self, error: &DecodeError) {
+        let counter = match error {
+            DecodeError::Oversized { .. } => &mut self.oversized,
+            DecodeError::Undecodable { .. } => &mut self.undecodable,
+            DecodeError::UnknownTopic { .. } => &mut self.unknown_topic,
+            DecodeError::BadVersion { .. } => &mut self.bad_version,
+            DecodeError::Invalid { .. } => &mut self.invalid,
+        };
+        *counter = counter.saturating_add(1);
+    }
+
+    /// All refused messages (sequence gaps are not messages and not counted).
+    pub fn refused(&self) -> u64 {
+        [
+            self.undecodable,
+            self.unknown_topic,
+            self.bad_version,
+            self.invalid,
+            self.oversized,
+        ]
+        .iter()
+        .fold(0u64, |a, &b| a.saturating_add(b))
+    }
+}
+
+pub(crate) fn validate_status(s: &Status) -> Result<(), Invalid> {
+    check::non_negative("t", s.t)?;
+    check::non_negative("iterations_per_s", s.iterations_per_s)?;
+    check::in_range("alpha", s.alpha, 0.0, 1.0)?;
+    check::non_negative("elapsed_s", s.elapsed_s)?;
+    if let Some(scene) = &s.scene {
+        check::text("scene", scene, false)?;
+    }
+    Ok(())
+}
+
+plain_message!(Status, "status", validate_status);
+
+impl StreamMessage for Status {
+    const TOPIC: Topic = Topic::Status;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::validate::{invalid, Problem};
+
+    #[test]
+    fn each_error_is_counted_under_the_counter_it_names() {
+        let errors = [
+            DecodeError::Oversized { len: 1, max: 0 },
+            DecodeError::undecodable("x", "y"),
+            DecodeError::UnknownTopic { topic: "x".into() },
+            DecodeError::BadVersion { found: None },
+            DecodeError::Invalid {
+                kind: "x",
+                source: invalid("f", Problem::NotFinite),
+            },
+        ];
+        let mut dropped = Dropped::default();
+        for (i, e) in errors.iter().enumerate() {
+            for _ in 0..=i {
+                dropped.count(e);
+            }
+        }
+        let as_json = serde_json::to_value(dropped).unwrap();
+        for (i, e) in errors.iter().enumerate() {
+            assert_eq!(as_json[e.counter()], i as u64 + 1, "{}", e.counter());
+        }
+        assert_eq!(dropped.refused(), 15);
+        assert_eq!(dropped.seq_gaps, 0);
+    }
+}

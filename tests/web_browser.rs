@@ -141,7 +141,7 @@ fn keys_pressed_in_the_page_move_the_part_and_the_planner_draws_from_them() {
         scene: Some(root().join("scenes/narrow_tunnels.toml")),
         start: true,
         params: hrrtcd::PlannerParams {
-            alpha: 0.5,
+            alpha: hrrtc_core::contact::Alpha::new(0.5).unwrap(),
             ..Default::default()
         },
         web: Some(hrrtcd::web::WebConfig {

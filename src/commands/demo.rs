@@ -20,6 +20,7 @@ use hrrtc_arm::net::{self, NetArm, NetConfig, NetReport};
 use hrrtc_arm::operator::{BackAndForth, RouteParams};
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
+use hrrtc_core::contact::Alpha;
 use hrrtc_core::scene::Scene;
 use hrrtc_proto::{Command, Link, SourceCounts, Status};
 use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams, Summary};
@@ -35,8 +36,8 @@ pub struct Args {
     seed: u64,
     /// α: outside contact, the probability of a random sample (else the
     /// operator's configuration), in [0, 1].
-    #[arg(long, default_value_t = 0.5)]
-    alpha: f64,
+    #[arg(long, default_value = "0.5")]
+    alpha: Alpha,
     /// Give up after this many seconds of planning (exit code 2).
     #[arg(long, default_value_t = 120.0)]
     time_limit: f64,

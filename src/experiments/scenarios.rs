@@ -2,7 +2,7 @@
 //! with the paper's own numbers beside them (section V).
 
 use hrrtc_core::contact::EllipseParams;
-use hrrtc_core::contact::InteractiveSettings;
+use hrrtc_core::contact::{Alpha, InteractiveSettings};
 use hrrtc_core::contact::{ShooterKind, ShooterParams};
 
 use super::lockstep::{Operator, PlannerKind};
@@ -102,7 +102,8 @@ fn interactive(
     ellipse: EllipseParams,
 ) -> PlannerKind {
     PlannerKind::Interactive(InteractiveSettings {
-        alpha,
+        // The tables' α are constants of this file, each in [0, 1].
+        alpha: Alpha::new(alpha).expect("a table's α lies in [0, 1]"),
         shooter,
         shooter_params,
         ellipse,

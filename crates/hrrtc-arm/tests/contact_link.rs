@@ -63,7 +63,7 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
         scene: Some(scene_file("wall_hole")),
         start: false,
         params: PlannerParams {
-            alpha: 0.5,
+            alpha: hrrtc_core::contact::Alpha::new(0.5).unwrap(),
             seed: 5,
             ..PlannerParams::default()
         },

@@ -34,7 +34,7 @@ fn daemon(endpoints: Endpoints) -> DaemonHandle {
         scene: Some(scene_file("wall_hole")),
         start: false,
         params: PlannerParams {
-            alpha: 0.5,
+            alpha: hrrtc_core::contact::Alpha::new(0.5).unwrap(),
             seed: 3,
             ..PlannerParams::default()
         },

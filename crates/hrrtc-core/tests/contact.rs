@@ -9,8 +9,8 @@ use hrrtc_core::contact::{haptic_ellipse, AreaLaw, Ellipse, EllipseParams};
 use hrrtc_core::contact::{
     tangent_of, Contact, ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
+use hrrtc_core::contact::{Alpha, InteractivePlanner, InteractiveSettings};
 use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
-use hrrtc_core::contact::{InteractivePlanner, InteractiveSettings};
 use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem};
 use hrrtc_core::rng::Rng;
@@ -481,7 +481,7 @@ fn alpha_one_is_birrt_with_the_same_seed() {
     };
     let mut b = BiRrt::new(Problem::of(&scene), &scene.world, settings.clone()).unwrap();
     let interactive = InteractiveSettings {
-        alpha: 1.0,
+        alpha: Alpha::new(1.0).unwrap(),
         ..Default::default()
     };
     let mut i =
@@ -519,7 +519,7 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
     let scene = Arc::new(Scene::load(dir.join("wall_hole.toml")).unwrap());
     let settings = PlannerSettings::for_scene(&scene);
     let interactive = InteractiveSettings {
-        alpha: 0.0,
+        alpha: Alpha::new(0.0).unwrap(),
         ..Default::default()
     };
     let mut p =

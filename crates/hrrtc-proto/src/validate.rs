@@ -112,6 +112,25 @@ pub(crate) fn finite(field: &str, x: f64) -> Result<(), Invalid> {
     }
 }
 
+/// A planner parameter's one range check (`hrrtc-params`), reported as the
+/// protocol reports every other value: under the wire's field name.
+pub(crate) fn param<T>(
+    field: &str,
+    x: f64,
+    check: fn(f64) -> Result<T, hrrtc_params::ParamError>,
+) -> Result<(), Invalid> {
+    use hrrtc_params::ParamError;
+    match check(x) {
+        Ok(_) => Ok(()),
+        Err(ParamError::OutOfRange {
+            value, min, max, ..
+        }) => Err(invalid(field, Problem::OutOfRange { value, min, max })),
+        Err(ParamError::NotFinite { .. } | ParamError::NotANumber { .. }) => {
+            Err(invalid(field, Problem::NotFinite))
+        }
+    }
+}
+
 pub(crate) fn in_range(field: &str, x: f64, min: f64, max: f64) -> Result<(), Invalid> {
     finite(field, x)?;
     if (min..=max).contains(&x) {

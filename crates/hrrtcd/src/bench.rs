@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
-use hrrtc_core::contact::InteractivePlanner;
+use hrrtc_core::contact::{Alpha, InteractivePlanner};
 use hrrtc_core::planner::{Planner, Problem};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::stats::quantile;
@@ -32,8 +32,8 @@ pub struct Args {
     /// Device states per second.
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
-    #[arg(long, default_value_t = 1.0)]
-    alpha: f64,
+    #[arg(long, default_value = "1")]
+    alpha: Alpha,
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// CURVE on every socket (keys made for the run), to measure its cost.
@@ -173,7 +173,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scene: scene.name.clone(),
         rate_hz: args.rate,
         seconds: args.seconds,
-        alpha: args.alpha,
+        alpha: args.alpha.get(),
         states_sent: sent,
         states_received: received_states,
         states_lost: sent.saturating_sub(received_states),

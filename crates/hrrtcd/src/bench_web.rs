@@ -5,6 +5,7 @@
 //! never read. Reports iterations per second, their ratio, the process's
 //! memory growth and what the gateway dropped.
 
+use hrrtc_core::contact::Alpha;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::path::PathBuf;
@@ -70,7 +71,7 @@ fn one_run(args: &Args, clients: usize) -> anyhow::Result<Run> {
         endpoints: Endpoints::loopback_any_port(),
         scene: Some(args.scene.clone()),
         params: PlannerParams {
-            alpha: 1.0,
+            alpha: Alpha::new(1.0).expect("1 is a valid α"),
             ..PlannerParams::default()
         },
         web: Some(WebConfig {

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use hrrtc_core::contact::EllipseParams;
-use hrrtc_core::contact::InteractiveSettings;
 use hrrtc_core::contact::DEFAULT_CONTACT_THRESHOLD;
+use hrrtc_core::contact::{Alpha, InteractiveSettings};
 use hrrtc_core::contact::{ShooterKind, ShooterParams};
 use hrrtc_core::planner::PlannerSettings;
 use hrrtc_core::scene::Scene;
@@ -57,7 +57,7 @@ impl Endpoints {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannerParams {
     /// α: outside contact, the probability of a random sample.
-    pub alpha: f64,
+    pub alpha: Alpha,
     pub shooter: Shooter,
     /// Whether touching an obstacle switches to contact sampling.
     pub contact: bool,
@@ -88,8 +88,13 @@ impl PlannerParams {
     /// These parameters changed by a `set_params` request (already checked
     /// for types and ranges by the protocol), or why the result is refused.
     pub fn with(&self, p: &Params) -> Result<PlannerParams, String> {
+        // The given values first, with the protocol's messages; then the
+        // merged set, for the two area limits' order.
+        p.check().map_err(|e| e.to_string())?;
         let mut n = self.clone();
-        n.alpha = p.alpha.unwrap_or(n.alpha);
+        if let Some(a) = p.alpha {
+            n.alpha = Alpha::new(a).map_err(|e| e.to_string())?;
+        }
         n.shooter = p.shooter.unwrap_or(n.shooter);
         n.contact = p.contact.unwrap_or(n.contact);
         n.ellipse_gain = p.ellipse_gain.unwrap_or(n.ellipse_gain);
@@ -104,7 +109,7 @@ impl PlannerParams {
     /// the protocol's own check of `set_params`, on every value.
     pub fn check(&self) -> Result<(), String> {
         Params {
-            alpha: Some(self.alpha),
+            alpha: Some(self.alpha.get()),
             ellipse_gain: Some(self.ellipse_gain),
             ellipse_min_area: Some(self.ellipse_min_area),
             ellipse_max_area: Some(self.ellipse_max_area),
@@ -150,7 +155,7 @@ impl PlannerParams {
         let e = self.ellipse();
         let shooter = ShooterParams::default();
         ParamValues {
-            alpha: self.alpha,
+            alpha: self.alpha.get(),
             ellipse_gain: self.ellipse_gain,
             ellipse_min_area: self.ellipse_min_area,
             ellipse_max_area: self.ellipse_max_area,
@@ -470,7 +475,7 @@ mod tests {
             alpha: Some(0.5),
             ..Params::default()
         };
-        assert_eq!(p.with(&alpha).unwrap().alpha, 0.5);
+        assert_eq!(p.with(&alpha).unwrap().alpha.get(), 0.5);
     }
 
     #[test]
@@ -487,7 +492,7 @@ mod tests {
     fn a_config_file_is_strict_and_applies_over_the_defaults() {
         let f: FileConfig = toml::from_str("alpha = 0.4\nseed = 3\n").unwrap();
         let c = f.apply(DaemonConfig::default()).unwrap();
-        assert_eq!((c.params.alpha, c.params.seed), (0.4, 3));
+        assert_eq!((c.params.alpha.get(), c.params.seed), (0.4, 3));
         assert!(toml::from_str::<FileConfig>("alpah = 0.4\n").is_err());
     }
 }

@@ -407,9 +407,7 @@ impl PlannerThread {
                     run.planner = fresh;
                 }
                 if let Some(run) = &mut s.run {
-                    run.planner
-                        .set_alpha(p.alpha)
-                        .map_err(|e| (ErrorCode::InvalidParam, e.to_string()))?;
+                    run.planner.set_alpha(p.alpha);
                 }
                 if let Some(run) = &mut s.run {
                     run.header.params = p.clone();
@@ -479,7 +477,7 @@ impl PlannerThread {
         s.rate_mark = (Instant::now(), 0);
         tracing::info!(
             seed = s.params.seed,
-            alpha = s.params.alpha,
+            alpha = s.params.alpha.get(),
             "planning started"
         );
         self.set_state(s, PlannerState::Running);

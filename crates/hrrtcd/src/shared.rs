@@ -208,7 +208,7 @@ impl Shared {
         Status {
             t: self.now(),
             state,
-            alpha,
+            alpha: alpha.get(),
             solved: state == PlannerState::Solved,
             link: self.link(),
             device_states: device.device_states,

@@ -16,7 +16,7 @@ const LONG: Duration = Duration::from_secs(20);
 fn alpha_zero_draws_no_random_sample_without_a_live_device() {
     common::logs();
     let mut config = common::config(Some("narrow_tunnels"), true);
-    config.params.alpha = 0.0;
+    config.params.alpha = hrrtc_core::contact::Alpha::new(0.0).unwrap();
     let daemon = hrrtcd::Daemon::start(config).unwrap();
     let e = daemon.endpoints().clone();
     let ctx = zmq::Context::new();

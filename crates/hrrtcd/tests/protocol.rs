@@ -111,7 +111,7 @@ fn contact_is_the_daemons_and_the_feedback_shows_the_plane_it_samples() {
 #[test]
 fn a_device_pose_outside_the_bounds_never_becomes_a_node() {
     let mut config = common::config(Some("wall_hole"), true);
-    config.params.alpha = 0.0;
+    config.params.alpha = hrrtc_core::contact::Alpha::new(0.0).unwrap();
     common::logs();
     let daemon = hrrtcd::Daemon::start(config).unwrap();
     let e = daemon.endpoints().clone();

@@ -25,12 +25,13 @@ use crate::planner::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings,
 use crate::rng::Rng;
 use crate::roadmap::NodeSource;
 use crate::{Config, Real};
+pub use hrrtc_params::Alpha;
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct InteractiveSettings {
-    /// α, the authority-sharing parameter in [0, 1]: the probability of a
-    /// machine (random) sample when not in contact.
-    pub alpha: f64,
+    /// α, the authority-sharing parameter: the probability of a machine
+    /// (random) sample when not in contact.
+    pub alpha: Alpha,
     pub shooter: ShooterKind,
     pub shooter_params: ShooterParams,
     /// HapticSampling's parameters. The planner samples the ellipse that
@@ -46,7 +47,7 @@ pub struct InteractiveSettings {
 impl Default for InteractiveSettings {
     fn default() -> Self {
         InteractiveSettings {
-            alpha: 0.1,
+            alpha: Alpha::DEFAULT,
             shooter: ShooterKind::Hrrtc,
             shooter_params: ShooterParams::default(),
             ellipse: EllipseParams::default(),
@@ -136,7 +137,6 @@ impl InteractivePlanner {
         planner: PlannerSettings,
         settings: InteractiveSettings,
     ) -> Result<Self, PlannerError> {
-        check_alpha(settings.alpha)?;
         if let Some(m) = settings
             .device_min_motion
             .filter(|m| !(m.is_finite() && *m >= 0.0))
@@ -177,10 +177,8 @@ impl InteractivePlanner {
     }
 
     /// Changes α between iterations (the daemon's set_params).
-    pub fn set_alpha(&mut self, alpha: f64) -> Result<(), PlannerError> {
-        check_alpha(alpha)?;
+    pub fn set_alpha(&mut self, alpha: Alpha) {
         self.settings.alpha = alpha;
-        Ok(())
     }
 
     pub fn counters(&self) -> &SourceCounters {
@@ -196,7 +194,7 @@ impl InteractivePlanner {
     /// means every sample outside contact is the operator's, so with no
     /// operator (none yet, or a stale link) a random one would break it.
     pub fn waiting_for_operator(&self) -> bool {
-        self.operator.is_none() && self.settings.alpha == 0.0
+        self.operator.is_none() && self.settings.alpha.get() == 0.0
     }
 
     /// Algorithm 2's choice for an operator state: `Contact` (line 2) when
@@ -331,7 +329,7 @@ impl Planner for InteractivePlanner {
         // draws does not depend on when the operator was present.
         let a = self.authority.uniform();
         match state {
-            Some(s) if mode == Mode::Operator && a > self.settings.alpha => {
+            Some(s) if mode == Mode::Operator && !self.settings.alpha.is_machine(a) => {
                 self.birrt.base_mut().iterations += 1;
                 self.operator_iteration(s.q_device);
             }
@@ -343,22 +341,10 @@ impl Planner for InteractivePlanner {
 /// [`InteractivePlanner::mode_for`] for a planner with contact shooter
 /// `shooter` and authority `alpha`: the one decision that the planner acts on
 /// and that the daemon's feedback reports.
-pub fn mode_for(state: Option<&OperatorState>, shooter: ShooterKind, alpha: f64) -> Mode {
+pub fn mode_for(state: Option<&OperatorState>, shooter: ShooterKind, alpha: Alpha) -> Mode {
     match state {
         Some(s) if s.contact.is_some() && shooter != ShooterKind::None => Mode::Contact,
-        Some(_) if alpha < 1.0 => Mode::Operator,
+        Some(_) if alpha.get() < 1.0 => Mode::Operator,
         _ => Mode::Random,
-    }
-}
-
-/// α must lie in [0, 1]: the one range check of the authority-sharing
-/// parameter, for flags, files and the protocol alike.
-pub fn check_alpha(alpha: f64) -> Result<(), PlannerError> {
-    if (0.0..=1.0).contains(&alpha) {
-        Ok(())
-    } else {
-        Err(PlannerError::Setting(format!(
-            "alpha must lie in [0, 1], got {alpha}"
-        )))
     }
 }

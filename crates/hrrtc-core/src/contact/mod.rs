@@ -27,8 +27,7 @@ pub mod surface;
 pub use ellipse::{axis_ratio, haptic_ellipse, phi, theta, AreaLaw, Ellipse, EllipseParams};
 pub use haptic_sampling::haptic_sampling;
 pub use interactive::{
-    check_alpha, mode_for, InteractivePlanner, InteractiveSettings, Mode, SourceCounter,
-    SourceCounters,
+    mode_for, Alpha, InteractivePlanner, InteractiveSettings, Mode, SourceCounter, SourceCounters,
 };
 pub use operator::{
     ContactDetector, DeviceReading, OperatorState, ReadingError, DEFAULT_CONTACT_THRESHOLD,

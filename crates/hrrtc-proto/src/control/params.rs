@@ -3,6 +3,7 @@
 //! ([`ParamValues`], the changeable ones and the fixed ones), and the two
 //! enums they carry, [`Shooter`] and [`ContactRule`] (PROTOCOL.md section 10).
 
+use hrrtc_params::{Alpha, EllipseGain, EllipseMaxArea, EllipseMinArea};
 use serde::{Deserialize, Serialize};
 
 use crate::validate::{self as check, invalid, Invalid, Problem};
@@ -46,31 +47,21 @@ impl Params {
         "seed",
     ];
 
-    /// The range of `ellipse_gain` (m²/N): wide, but inside what the
-    /// planner's single-precision geometry represents.
-    pub const GAIN_RANGE: (f64, f64) = (1e-9, 1e3);
-    /// The range of `ellipse_max_area` (m²); `ellipse_min_area` may also be 0.
-    pub const AREA_RANGE: (f64, f64) = (1e-12, 1e6);
-
-    /// The ranges of PROTOCOL.md section 10 for the values given, and the
-    /// two area limits' order when both are.
+    /// The ranges of PROTOCOL.md section 10 for the values given (each
+    /// parameter's one check, in `hrrtc-params`), and the two area limits'
+    /// order when both are.
     pub fn check(&self) -> Result<(), Invalid> {
         if let Some(a) = self.alpha {
-            check::in_range("alpha", a, 0.0, 1.0)?;
+            check::param(Alpha::NAME, a, Alpha::new)?;
         }
         if let Some(g) = self.ellipse_gain {
-            check::in_range("ellipse_gain", g, Self::GAIN_RANGE.0, Self::GAIN_RANGE.1)?;
+            check::param(EllipseGain::NAME, g, EllipseGain::new)?;
         }
         if let Some(a) = self.ellipse_min_area {
-            check::in_range("ellipse_min_area", a, 0.0, Self::AREA_RANGE.1)?;
+            check::param(EllipseMinArea::NAME, a, EllipseMinArea::new)?;
         }
         if let Some(a) = self.ellipse_max_area {
-            check::in_range(
-                "ellipse_max_area",
-                a,
-                Self::AREA_RANGE.0,
-                Self::AREA_RANGE.1,
-            )?;
+            check::param(EllipseMaxArea::NAME, a, EllipseMaxArea::new)?;
         }
         if let (Some(min), Some(max)) = (self.ellipse_min_area, self.ellipse_max_area) {
             if min > max {
@@ -129,7 +120,7 @@ pub enum ContactRule {
 /// The rules of PROTOCOL.md section 11 for a `get_params` result: `alpha` in
 /// [0, 1], every other real finite and not negative.
 pub(super) fn validate_param_values(p: &ParamValues) -> Result<(), Invalid> {
-    check::in_range("alpha", p.alpha, 0.0, 1.0)?;
+    check::param(Alpha::NAME, p.alpha, Alpha::new)?;
     for (field, x) in [
         ("ellipse_gain", p.ellipse_gain),
         ("ellipse_min_area", p.ellipse_min_area),

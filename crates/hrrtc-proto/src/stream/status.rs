@@ -225,7 +225,7 @@ impl Dropped {
 pub(crate) fn validate_status(s: &Status) -> Result<(), Invalid> {
     check::non_negative("t", s.t)?;
     check::non_negative("iterations_per_s", s.iterations_per_s)?;
-    check::in_range("alpha", s.alpha, 0.0, 1.0)?;
+    check::param(hrrtc_params::Alpha::NAME, s.alpha, hrrtc_params::Alpha::new)?;
     check::non_negative("elapsed_s", s.elapsed_s)?;
     if let Some(scene) = &s.scene {
         check::text("scene", scene, false)?;

@@ -37,7 +37,7 @@ pub fn config(scene_name: Option<&str>, start: bool) -> DaemonConfig {
         scene: scene_name.map(scene),
         start,
         params: PlannerParams {
-            alpha: 0.5,
+            alpha: hrrtc_core::contact::Alpha::new(0.5).unwrap(),
             ..PlannerParams::default()
         },
         ..DaemonConfig::default()

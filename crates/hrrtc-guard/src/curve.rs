@@ -31,7 +31,8 @@ pub struct KeyPair {
 /// Shows the public key only: a secret key never reaches a log.
 impl std::fmt::Debug for KeyPair {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let public = super::z85::encode(&self.public).unwrap_or_default();
+        // In hex: Z85 is for key files, which the guard does not read.
+        let public: String = self.public.iter().map(|b| format!("{b:02x}")).collect();
         f.debug_struct("KeyPair")
             .field("public", &public)
             .finish_non_exhaustive()

@@ -26,9 +26,9 @@
 //! (`hrrtc-guard`), never on the threads that own the sockets.
 
 pub mod curve;
+pub mod droplog;
 mod relay;
 mod secure;
-pub mod z85;
 pub mod zmtp;
 
 use std::collections::{HashMap, VecDeque};
@@ -114,10 +114,10 @@ impl Counters {
         }
     }
 
-    /// The counts now, as the protocol's status carries them.
-    pub fn snapshot(&self) -> hrrtc_proto::Connections {
+    /// The counts now.
+    pub fn snapshot(&self) -> Counts {
         let get = |c: &AtomicU64| c.load(Ordering::Relaxed);
-        hrrtc_proto::Connections {
+        Counts {
             accepted: get(&self.accepted),
             refused: get(&self.refused),
             evicted: get(&self.evicted),
@@ -133,24 +133,49 @@ impl Counters {
     }
 }
 
+/// A copy of a [`Counters`] at one moment, or the sum of several; the
+/// fields mean what the same fields of [`Counters`] mean.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub accepted: u64,
+    pub refused: u64,
+    pub evicted: u64,
+    pub handshake_timeouts: u64,
+    pub greeting: u64,
+    pub flags: u64,
+    pub message_bytes: u64,
+    pub message_parts: u64,
+    pub command: u64,
+    pub subscriptions: u64,
+    pub authentication: u64,
+}
+
+impl std::ops::Add for Counts {
+    type Output = Counts;
+
+    fn add(self, b: Counts) -> Counts {
+        Counts {
+            accepted: self.accepted + b.accepted,
+            refused: self.refused + b.refused,
+            evicted: self.evicted + b.evicted,
+            handshake_timeouts: self.handshake_timeouts + b.handshake_timeouts,
+            greeting: self.greeting + b.greeting,
+            flags: self.flags + b.flags,
+            message_bytes: self.message_bytes + b.message_bytes,
+            message_parts: self.message_parts + b.message_parts,
+            command: self.command + b.command,
+            subscriptions: self.subscriptions + b.subscriptions,
+            authentication: self.authentication + b.authentication,
+        }
+    }
+}
+
 /// The sum of several sockets' counts.
-pub fn total<'a>(counters: impl IntoIterator<Item = &'a Counters>) -> hrrtc_proto::Connections {
-    counters.into_iter().map(Counters::snapshot).fold(
-        hrrtc_proto::Connections::default(),
-        |a, b| hrrtc_proto::Connections {
-            accepted: a.accepted + b.accepted,
-            refused: a.refused + b.refused,
-            evicted: a.evicted + b.evicted,
-            handshake_timeouts: a.handshake_timeouts + b.handshake_timeouts,
-            greeting: a.greeting + b.greeting,
-            flags: a.flags + b.flags,
-            message_bytes: a.message_bytes + b.message_bytes,
-            message_parts: a.message_parts + b.message_parts,
-            command: a.command + b.command,
-            subscriptions: a.subscriptions + b.subscriptions,
-            authentication: a.authentication + b.authentication,
-        },
-    )
+pub fn total<'a>(counters: impl IntoIterator<Item = &'a Counters>) -> Counts {
+    counters
+        .into_iter()
+        .map(Counters::snapshot)
+        .fold(Counts::default(), |a, b| a + b)
 }
 
 fn runtime() -> &'static tokio::runtime::Runtime {
@@ -317,7 +342,7 @@ struct Gate {
     slots: Arc<Mutex<Slots>>,
     /// The socket's endpoint, for the log.
     what: String,
-    log: Mutex<crate::DropLog>,
+    log: Mutex<droplog::DropLog>,
 }
 
 impl Gate {
@@ -576,7 +601,7 @@ impl Front {
             counters: counters.clone(),
             slots: Arc::default(),
             what: public.clone(),
-            log: Mutex::new(crate::DropLog::new("guard")),
+            log: Mutex::new(droplog::DropLog::new("guard")),
         });
         let path = inner.0.socket();
         let closer = accept_loop(Listener::Tcp(listener), gate, move |conn, gate, slot| {
@@ -675,7 +700,7 @@ impl Dial {
             counters: counters.clone(),
             slots: Arc::default(),
             what: endpoint.to_string(),
-            log: Mutex::new(crate::DropLog::new("guard")),
+            log: Mutex::new(droplog::DropLog::new("guard")),
         });
         let closer = accept_loop(Listener::Unix(listener), gate, move |conn, gate, slot| {
             let host = host.clone();

@@ -19,7 +19,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use crate::guard::curve::{KeyPair, KEY};
-use crate::guard::z85;
+use crate::z85;
 
 /// Key files are small; a larger file is not one.
 const MAX_KEY_FILE: u64 = 1 << 20;

@@ -5,9 +5,11 @@
 //! - [`socket`]: sockets with the defences against hostile peers, bound or
 //!   connected, and whole-message receive with a cap on the frames kept.
 //! - [`guard`]: the ZMTP-reading relay in front of every TCP socket, which
-//!   bounds what one peer can make libzmq hold.
-//! - [`keys`]: CURVE key files (`hrrtc keygen`) and allow-lists.
-//! - [`droplog`]: at most one warning a second for refused input.
+//!   bounds what one peer can make libzmq hold (the `hrrtc-guard` crate).
+//! - [`keys`]: CURVE key files (`hrrtc keygen`) and allow-lists, and
+//!   [`z85`], their text form.
+//! - [`droplog`]: at most one warning a second for refused input (from
+//!   `hrrtc-guard`, which rate-limits its own warnings with it).
 //! - [`control`]: a control client (REQ, lazy pirate, ids checked).
 //! - [`device`]: a device publisher (PUB on the device endpoint).
 //! - [`convert`]: the wire's `f64` poses and vectors from and to the core's
@@ -25,7 +27,6 @@ pub mod attack;
 pub mod control;
 pub mod convert;
 pub mod device;
-pub mod droplog;
 pub mod guard;
 pub mod keys;
 pub mod logging;
@@ -35,6 +36,10 @@ pub mod pyenv;
 pub mod socket;
 #[cfg(feature = "test-util")]
 pub mod testing;
+pub mod z85;
+
+/// Rate-limited drop warnings live with the guard, their first user.
+pub use hrrtc_guard::droplog;
 
 pub use control::ControlClient;
 pub use device::DevicePublisher;

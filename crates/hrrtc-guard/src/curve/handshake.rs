@@ -1,155 +1,28 @@
-//! CurveZMQ (RFC 26), ZMTP's CURVE mechanism: the handshake commands and
-//! the encrypted MESSAGE command, as pure functions on command bodies (the
-//! bytes after a ZMTP command frame's header). The guard runs them on the
-//! network side of each connection; libzmq behind it speaks NULL.
-//!
-//! Keys: each side has a long-term key pair (C for the client, S for the
-//! server) and makes a transient one per connection (C', S'). The client
-//! must know S beforehand; the server learns C in INITIATE, vouched for by
-//! a box from C, and checks it against its allow-list. Boxes are NaCl's
-//! crypto_box (X25519, XSalsa20-Poly1305), MAC first, as libsodium writes
-//! them.
+//! The CurveZMQ handshake (RFC 26, section "The CurveZMQ handshake"):
+//! HELLO, WELCOME, INITIATE and READY, each side's function to write its
+//! command and the other's to read it, and the short nonces that number
+//! the commands each side sends.
 
-use crypto_box::aead::{Aead, OsRng};
-use crypto_box::{PublicKey, SalsaBox, SecretKey};
-
-pub const KEY: usize = 32;
-const MAC: usize = 16;
-/// The size of the cookie the server hands out in WELCOME and must get
-/// back in INITIATE (RFC 26: a 16-byte nonce and an 80-byte box). The guard
-/// keeps each connection's state, so its cookie is 96 random bytes it
-/// compares, rather than a box it opens.
-pub const COOKIE: usize = 96;
-
-/// A long-term or transient key pair.
-#[derive(Clone)]
-pub struct KeyPair {
-    pub public: [u8; KEY],
-    secret: SecretKey,
-}
-
-/// Shows the public key only: a secret key never reaches a log.
-impl std::fmt::Debug for KeyPair {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        // In hex: Z85 is for key files, which the guard does not read.
-        let public: String = self.public.iter().map(|b| format!("{b:02x}")).collect();
-        f.debug_struct("KeyPair")
-            .field("public", &public)
-            .finish_non_exhaustive()
-    }
-}
-
-impl KeyPair {
-    pub fn generate() -> KeyPair {
-        KeyPair::from_secret(SecretKey::generate(&mut OsRng).to_bytes())
-    }
-
-    pub fn from_secret(secret: [u8; KEY]) -> KeyPair {
-        let secret = SecretKey::from_bytes(secret);
-        KeyPair {
-            public: secret.public_key().to_bytes(),
-            secret,
-        }
-    }
-
-    pub fn secret_bytes(&self) -> [u8; KEY] {
-        self.secret.to_bytes()
-    }
-
-    /// The box between this key pair and `peer`'s public key.
-    fn with(&self, peer: &[u8; KEY]) -> SalsaBox {
-        SalsaBox::new(&PublicKey::from_bytes(*peer), &self.secret)
-    }
-}
-
-/// Why a handshake or message was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CurveError {
-    /// Not the command expected, or not its size.
-    Malformed,
-    /// A box that does not open: the wrong key, or tampered with.
-    Box,
-    /// A short nonce that did not increase (a replay).
-    Nonce,
-    /// INITIATE with another cookie than the one handed out.
-    Cookie,
-    /// A vouch that does not bind the client's keys to this server.
-    Vouch,
-}
-
-fn nonce(prefix: &[u8], tail: &[u8]) -> crypto_box::Nonce {
-    let mut n = [0u8; 24];
-    n[..prefix.len()].copy_from_slice(prefix);
-    n[prefix.len()..].copy_from_slice(tail);
-    n.into()
-}
-
-fn seal(b: &SalsaBox, prefix: &[u8], tail: &[u8], plain: &[u8]) -> Vec<u8> {
-    b.encrypt(&nonce(prefix, tail), plain)
-        .expect("XSalsa20-Poly1305 encrypts any length a frame can have")
-}
-
-fn open(b: &SalsaBox, prefix: &[u8], tail: &[u8], boxed: &[u8]) -> Result<Vec<u8>, CurveError> {
-    if boxed.len() < MAC {
-        return Err(CurveError::Malformed);
-    }
-    b.decrypt(&nonce(prefix, tail), boxed)
-        .map_err(|_| CurveError::Box)
-}
-
-fn random<const N: usize>() -> [u8; N] {
-    use crypto_box::aead::rand_core::RngCore;
-    let mut b = [0u8; N];
-    OsRng.fill_bytes(&mut b);
-    b
-}
-
-/// The body of the command `name` (length-prefixed), or `None`.
-fn strip<'a>(body: &'a [u8], name: &[u8]) -> Option<&'a [u8]> {
-    let rest = body.strip_prefix(&[name.len() as u8][..])?;
-    rest.strip_prefix(name)
-}
-
-fn command(name: &[u8], parts: &[&[u8]]) -> Vec<u8> {
-    let mut out = vec![name.len() as u8];
-    out.extend_from_slice(name);
-    for p in parts {
-        out.extend_from_slice(p);
-    }
-    out
-}
-
-fn key_at(b: &[u8], at: usize) -> [u8; KEY] {
-    b[at..at + KEY].try_into().expect("checked length")
-}
-
-/// Whether `body` is an ERROR command, and its reason.
-pub fn error_reason(body: &[u8]) -> Option<String> {
-    let rest = strip(body, b"ERROR")?;
-    let (&len, reason) = rest.split_first()?;
-    Some(String::from_utf8_lossy(&reason[..usize::from(len).min(reason.len())]).into_owned())
-}
-
-/// An ERROR command with `reason`.
-pub fn error(reason: &str) -> Vec<u8> {
-    let r = &reason.as_bytes()[..reason.len().min(255)];
-    command(b"ERROR", &[&[r.len() as u8], r])
-}
+use super::command::{command, key_at, strip};
+use super::keys::{open, random, seal};
+use super::{CurveError, KeyPair, COOKIE, KEY, MAC};
 
 /// Short nonces: each side numbers the commands it sends from 1; a peer's
 /// must increase strictly.
 #[derive(Debug, Default)]
 pub struct Nonces {
-    sent: u64,
-    received: u64,
+    pub(super) sent: u64,
+    pub(super) received: u64,
 }
 
 impl Nonces {
+    /// The short nonce of the next command this side sends.
     fn next(&mut self) -> [u8; 8] {
         self.sent += 1;
         self.sent.to_be_bytes()
     }
 
+    /// Takes the peer's short nonce `tail` if it is higher than the last.
     fn check(&mut self, tail: &[u8]) -> Result<(), CurveError> {
         let n = u64::from_be_bytes(tail.try_into().map_err(|_| CurveError::Malformed)?);
         if n <= self.received {
@@ -194,7 +67,18 @@ pub fn read_hello(
 /// The server's WELCOME: its transient key and the cookie, boxed from its
 /// long-term key to the client's transient one.
 pub fn welcome(server: &KeyPair, c_t: &[u8; KEY], s_t: &KeyPair, cookie: &[u8; COOKIE]) -> Vec<u8> {
-    let n: [u8; 16] = random();
+    welcome_with_nonce(server, c_t, s_t, cookie, random())
+}
+
+/// WELCOME under the long nonce `n` (random in [`welcome`]; fixed in the
+/// known-answer tests).
+pub(super) fn welcome_with_nonce(
+    server: &KeyPair,
+    c_t: &[u8; KEY],
+    s_t: &KeyPair,
+    cookie: &[u8; COOKIE],
+    n: [u8; 16],
+) -> Vec<u8> {
     let mut plain = s_t.public.to_vec();
     plain.extend_from_slice(cookie);
     let boxed = seal(&server.with(c_t), b"WELCOME-", &n, &plain);
@@ -234,13 +118,39 @@ pub fn initiate(
     metadata: &[u8],
     nonces: &mut Nonces,
 ) -> Vec<u8> {
-    let vn: [u8; 16] = random();
-    let mut vouched = c_t.public.to_vec();
+    let vouch = vouch(client, &c_t.public, server, s_t, random());
+    initiate_with_vouch(client, c_t, s_t, cookie, &vouch, metadata, nonces)
+}
+
+/// The vouch under the long nonce `n`: `n`, then a box from the client's
+/// long-term key to the server's transient one holding the client's
+/// transient key and the server's long-term key (RFC 26's `vouch`).
+pub(super) fn vouch(
+    client: &KeyPair,
+    c_t: &[u8; KEY],
+    server: &[u8; KEY],
+    s_t: &[u8; KEY],
+    n: [u8; 16],
+) -> Vec<u8> {
+    let mut vouched = c_t.to_vec();
     vouched.extend_from_slice(server);
-    let vouch = seal(&client.with(s_t), b"VOUCH---", &vn, &vouched);
+    let mut out = n.to_vec();
+    out.extend(seal(&client.with(s_t), b"VOUCH---", &n, &vouched));
+    out
+}
+
+/// INITIATE carrying `vouch` (see [`vouch`]).
+pub(super) fn initiate_with_vouch(
+    client: &KeyPair,
+    c_t: &KeyPair,
+    s_t: &[u8; KEY],
+    cookie: &[u8; COOKIE],
+    vouch: &[u8],
+    metadata: &[u8],
+    nonces: &mut Nonces,
+) -> Vec<u8> {
     let mut plain = client.public.to_vec();
-    plain.extend_from_slice(&vn);
-    plain.extend_from_slice(&vouch);
+    plain.extend_from_slice(vouch);
     plain.extend_from_slice(metadata);
     let n = nonces.next();
     let boxed = seal(&c_t.with(s_t), b"CurveZMQINITIATE", &n, &plain);
@@ -304,86 +214,6 @@ pub fn read_ready(
     Ok(plain)
 }
 
-/// Flags inside a MESSAGE's box (RFC 26 with ZMTP 3.1, as libzmq sets them).
-pub const MORE: u8 = 0x01;
-pub const COMMAND: u8 = 0x02;
-
-/// One direction of an established connection: MESSAGE commands boxed
-/// between the transient keys, numbered on from the handshake's nonces.
-pub struct Sealer {
-    shared: SalsaBox,
-    prefix: &'static [u8; 16],
-    sent: u64,
-}
-
-/// The other direction: opens the peer's MESSAGE commands, and refuses a
-/// nonce that does not increase.
-pub struct Opener {
-    shared: SalsaBox,
-    prefix: &'static [u8; 16],
-    received: u64,
-}
-
-/// The two directions for the side holding `mine`, talking to `theirs`.
-pub fn channel(
-    mine: &KeyPair,
-    theirs: &[u8; KEY],
-    server: bool,
-    nonces: Nonces,
-) -> (Sealer, Opener) {
-    let (send, receive) = if server {
-        (b"CurveZMQMESSAGES", b"CurveZMQMESSAGEC")
-    } else {
-        (b"CurveZMQMESSAGEC", b"CurveZMQMESSAGES")
-    };
-    (
-        Sealer {
-            shared: mine.with(theirs),
-            prefix: send,
-            sent: nonces.sent,
-        },
-        Opener {
-            shared: mine.with(theirs),
-            prefix: receive,
-            received: nonces.received,
-        },
-    )
-}
-
-impl Sealer {
-    /// A MESSAGE command carrying one frame.
-    pub fn message(&mut self, flags: u8, data: &[u8]) -> Vec<u8> {
-        self.sent += 1;
-        let n = self.sent.to_be_bytes();
-        let mut plain = Vec::with_capacity(1 + data.len());
-        plain.push(flags);
-        plain.extend_from_slice(data);
-        let boxed = seal(&self.shared, self.prefix, &n, &plain);
-        command(b"MESSAGE", &[&n, &boxed])
-    }
-}
-
-impl Opener {
-    /// The frame a MESSAGE command carries: its flags and data.
-    pub fn read_message(&mut self, body: &[u8]) -> Result<(u8, Vec<u8>), CurveError> {
-        let b = strip(body, b"MESSAGE").ok_or(CurveError::Malformed)?;
-        if b.len() < 8 + MAC + 1 {
-            return Err(CurveError::Malformed);
-        }
-        let mut plain = open(&self.shared, self.prefix, &b[..8], &b[8..])?;
-        let n = u64::from_be_bytes(b[..8].try_into().map_err(|_| CurveError::Malformed)?);
-        if n <= self.received {
-            return Err(CurveError::Nonce);
-        }
-        self.received = n;
-        if plain.is_empty() || plain[0] & !(MORE | COMMAND) != 0 {
-            return Err(CurveError::Malformed);
-        }
-        let flags = plain.remove(0);
-        Ok((flags, plain))
-    }
-}
-
 fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
@@ -391,6 +221,7 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::curve::{channel, error, error_reason, COMMAND, MORE};
 
     /// The whole handshake between the two sides, then messages both ways.
     #[test]

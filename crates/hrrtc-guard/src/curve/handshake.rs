@@ -3,6 +3,8 @@
 //! command and the other's to read it, and the short nonces that number
 //! the commands each side sends.
 
+use subtle::ConstantTimeEq;
+
 use super::command::{command, key_at, strip};
 use super::keys::{open, random, seal};
 use super::{CurveError, KeyPair, COOKIE, KEY, MAC};
@@ -171,7 +173,9 @@ pub fn read_initiate(
     if b.len() < COOKIE + 8 + MAC + KEY + 16 + 80 {
         return Err(CurveError::Malformed);
     }
-    if !constant_time_eq(&b[..COOKIE], cookie) {
+    // In constant time: how long a wrong cookie takes to refuse must not
+    // tell an attacker how much of it was right.
+    if !bool::from(b[..COOKIE].ct_eq(cookie)) {
         return Err(CurveError::Cookie);
     }
     let tail = &b[COOKIE..COOKIE + 8];
@@ -212,10 +216,6 @@ pub fn read_ready(
     let plain = open(&c_t.with(s_t), b"CurveZMQREADY---", &b[..8], &b[8..])?;
     nonces.check(&b[..8])?;
     Ok(plain)
-}
-
-fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
 #[cfg(test)]

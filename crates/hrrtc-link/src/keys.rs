@@ -79,10 +79,11 @@ fn entries(text: &str) -> impl Iterator<Item = (usize, Option<&str>, &str)> {
 }
 
 fn key_on_line(path: &Path, line: usize, value: &str) -> Result<[u8; KEY], KeyError> {
-    z85::key(value).ok_or_else(|| KeyError::Format {
+    z85::key(value).map_err(|e| KeyError::Format {
         path: path.to_owned(),
-        // Never quoted: the value may be a secret.
-        why: format!("line {line}: not a Z85 key of 40 characters"),
+        // Never quoted: the value may be a secret. Why it is not a key
+        // (its length, or a character that is not Z85) tells no secret.
+        why: format!("line {line}: not a Z85 key of 40 characters ({e})"),
     })
 }
 
@@ -138,7 +139,7 @@ pub fn public_key(arg: &str) -> Result<[u8; KEY], KeyError> {
     // `-` is valid Z85 too.
     let path = Path::new(arg);
     if !path.exists() {
-        return z85::key(arg).ok_or_else(|| KeyError::NotAKey(arg.chars().take(60).collect()));
+        return z85::key(arg).map_err(|_| KeyError::NotAKey(arg.chars().take(60).collect()));
     }
     let text = read(path)?;
     let mut found = None;
@@ -295,6 +296,14 @@ mod tests {
             .to_string()
             .contains("not the secret key's"));
         assert!(load_pair(&d.join("ok.pub")).is_err());
+        // 40 characters, one of them not Z85: libzmq refuses it, and so
+        // must the key file, rather than take a key with zeros at its end.
+        let mut tilde = z85::encode(&pair.public).unwrap();
+        tilde.replace_range(39.., "~");
+        std::fs::write(d.join("tilde"), format!("{tilde}\n")).unwrap();
+        let e = load_allowed(&d.join("tilde")).unwrap_err().to_string();
+        assert!(e.contains("line 1") && e.contains("alphabet"), "{e}");
+        assert!(public_key(&tilde).is_err());
         std::fs::write(d.join("empty"), "# nobody\n").unwrap();
         assert!(load_allowed(&d.join("empty")).is_err());
         assert!(public_key("not a key").is_err());

@@ -25,7 +25,7 @@ impl Nonces {
     }
 
     /// Takes the peer's short nonce `tail` if it is higher than the last.
-    fn check(&mut self, tail: &[u8]) -> Result<(), CurveError> {
+    pub(super) fn check(&mut self, tail: &[u8]) -> Result<(), CurveError> {
         let n = u64::from_be_bytes(tail.try_into().map_err(|_| CurveError::Malformed)?);
         if n <= self.received {
             return Err(CurveError::Nonce);

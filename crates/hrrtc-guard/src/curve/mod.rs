@@ -17,6 +17,8 @@
 
 mod command;
 mod handshake;
+#[cfg(test)]
+mod kat;
 mod keys;
 mod message;
 

@@ -37,6 +37,7 @@
 //!   `accept`, `gate` and `endpoint` what they share.
 //! - [`Counters`]: what each socket let in and refused; [`droplog`]: at
 //!   most one warning a second about it.
+//! - [`fuzz`]: the fuzzer's harness, which an ordinary test also runs.
 
 mod accept;
 mod counters;
@@ -45,6 +46,7 @@ mod dial;
 pub mod droplog;
 mod endpoint;
 mod front;
+pub mod fuzz;
 mod gate;
 mod relay;
 mod secure;

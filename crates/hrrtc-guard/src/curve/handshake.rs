@@ -74,7 +74,7 @@ pub fn welcome(server: &KeyPair, c_t: &[u8; KEY], s_t: &KeyPair, cookie: &[u8; C
 
 /// WELCOME under the long nonce `n` (random in [`welcome`]; fixed in the
 /// known-answer tests).
-pub(super) fn welcome_with_nonce(
+pub(crate) fn welcome_with_nonce(
     server: &KeyPair,
     c_t: &[u8; KEY],
     s_t: &KeyPair,
@@ -127,7 +127,7 @@ pub fn initiate(
 /// The vouch under the long nonce `n`: `n`, then a box from the client's
 /// long-term key to the server's transient one holding the client's
 /// transient key and the server's long-term key (RFC 26's `vouch`).
-pub(super) fn vouch(
+pub(crate) fn vouch(
     client: &KeyPair,
     c_t: &[u8; KEY],
     server: &[u8; KEY],
@@ -142,7 +142,7 @@ pub(super) fn vouch(
 }
 
 /// INITIATE carrying `vouch` (see [`vouch`]).
-pub(super) fn initiate_with_vouch(
+pub(crate) fn initiate_with_vouch(
     client: &KeyPair,
     c_t: &KeyPair,
     s_t: &[u8; KEY],

@@ -27,6 +27,7 @@ pub use handshake::{
     cookie, hello, initiate, read_hello, read_initiate, read_ready, read_welcome, ready, welcome,
     Nonces,
 };
+pub(crate) use handshake::{initiate_with_vouch, vouch, welcome_with_nonce};
 pub use keys::KeyPair;
 pub use message::{channel, Opener, Sealer, COMMAND, MORE};
 

@@ -9,7 +9,7 @@ use crate::relay::Ending;
 use crate::zmtp::{greeting, Breach, Reader, Rules, FLAG_COMMAND, FLAG_LONG, FLAG_MORE};
 
 /// Why a CURVE connection ends early.
-pub(super) enum Fail {
+pub(crate) enum Fail {
     /// Either side closed, or failed: nothing to count.
     Closed,
     /// The network peer broke a rule.
@@ -38,7 +38,7 @@ impl From<Fail> for Ending {
 }
 
 /// The minor version of a peer's greeting for `mechanism`.
-pub(super) fn read_greeting(g: &[u8; 64], mechanism: &[u8]) -> Result<u8, Fail> {
+pub(crate) fn read_greeting(g: &[u8; 64], mechanism: &[u8]) -> Result<u8, Fail> {
     let field = &g[12..32];
     let ok = g[0] == 0xff
         && g[9] & 1 == 1

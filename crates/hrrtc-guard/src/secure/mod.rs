@@ -5,7 +5,7 @@
 //! the ZMTP [`Reader`](crate::zmtp::Reader) and its limits, now that the
 //! guard sees them in the clear.
 
-mod frames;
+pub(crate) mod frames;
 mod tunnel;
 
 use std::collections::HashSet;

@@ -79,7 +79,7 @@ fn entries(text: &str) -> impl Iterator<Item = (usize, Option<&str>, &str)> {
 }
 
 fn key_on_line(path: &Path, line: usize, value: &str) -> Result<[u8; KEY], KeyError> {
-    z85::key(value).map_err(|e| KeyError::Format {
+    z85::try_key(value).map_err(|e| KeyError::Format {
         path: path.to_owned(),
         // Never quoted: the value may be a secret. Why it is not a key
         // (its length, or a character that is not Z85) tells no secret.
@@ -139,7 +139,7 @@ pub fn public_key(arg: &str) -> Result<[u8; KEY], KeyError> {
     // `-` is valid Z85 too.
     let path = Path::new(arg);
     if !path.exists() {
-        return z85::key(arg).map_err(|_| KeyError::NotAKey(arg.chars().take(60).collect()));
+        return z85::key(arg).ok_or_else(|| KeyError::NotAKey(arg.chars().take(60).collect()));
     }
     let text = read(path)?;
     let mut found = None;

@@ -81,8 +81,8 @@ fn the_harness_survives_random_and_mutated_inputs() {
         one_input(s);
     }
     let mut rng = Rng(0x6872_7274_632d_6775); // "hrrtc-gu"
-    let random = 150_000;
-    let mutated = 150_000;
+    let random = 200_000;
+    let mutated = 100_000;
     for n in 0..random + mutated {
         let input = if n < random {
             let longest = if rng.below(4) == 0 { 1200 } else { 160 };

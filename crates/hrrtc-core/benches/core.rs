@@ -181,13 +181,10 @@ fn solve(only: &[String]) {
 /// of contact) and one contact sample, on the cube resting on wall_hole's
 /// wall and pushed into it while sliding.
 fn contact() {
-    use hrrtc_core::contact::{haptic_ellipse, EllipseParams};
     use hrrtc_core::contact::{
-        ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
+        ContactDetector, DeviceReading, EllipseParams, OperatorState, DEFAULT_CONTACT_THRESHOLD,
     };
-    use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
     use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
-    use hrrtc_core::validation::Validator;
     use hrrtc_core::Config;
 
     println!("## Contact sampling (wall_hole: the cube on the wall, 5 N push, sliding along y)");
@@ -234,12 +231,24 @@ fn contact() {
             state.contact.is_some()
         );
     }
+    first_contact(&detector, on, force);
+    shooters(&scene, &detector, on, force);
+}
+
+/// One operator-state update that starts an episode (its exact contact
+/// query for the plane).
+fn first_contact(
+    detector: &hrrtc_core::contact::ContactDetector,
+    on: hrrtc_core::Config,
+    force: hrrtc_core::na::Vector3<hrrtc_core::Real>,
+) {
+    use hrrtc_core::contact::{DeviceReading, EllipseParams, OperatorState};
     let t = Instant::now();
     for _ in 0..10_000 {
         assert!(OperatorState::update(
             None,
             &DeviceReading { pose: on, force },
-            &detector,
+            detector,
             &EllipseParams::default()
         )
         .unwrap()
@@ -248,10 +257,24 @@ fn contact() {
     }
     let us = t.elapsed().as_secs_f64() / 10_000.0 * 1e6;
     println!("| operator state update, first contact of an episode | {us:.2} | exact contact query for the plane |");
+}
+
+/// One contact sample of each shooter, on the cube pushed into the wall
+/// while sliding along y.
+fn shooters(
+    scene: &Scene,
+    detector: &hrrtc_core::contact::ContactDetector,
+    on: hrrtc_core::Config,
+    force: hrrtc_core::na::Vector3<hrrtc_core::Real>,
+) {
+    use hrrtc_core::contact::{haptic_ellipse, DeviceReading, EllipseParams, OperatorState};
+    use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
+    use hrrtc_core::na::Vector3;
+    use hrrtc_core::validation::Validator;
     let mut state = OperatorState::update(
         None,
         &DeviceReading { pose: on, force },
-        &detector,
+        detector,
         &EllipseParams::default(),
     )
     .unwrap();
@@ -260,7 +283,7 @@ fn contact() {
     }
     let contact = state.contact.unwrap();
     let ellipse = haptic_ellipse(&contact, &EllipseParams::default(), 0.0);
-    let validator = Validator::for_scene(&scene, 0.005);
+    let validator = Validator::for_scene(scene, 0.005);
     for kind in [ShooterKind::Hrrtc, ShooterKind::Irrtc] {
         let shooter = ContactShooter::new(kind, ShooterParams::default(), &scene.world, &validator);
         let mut rng = Rng::new(1);

@@ -52,26 +52,26 @@ fn invalid_field(result: Result<DeviceState, DecodeError>) -> (String, Problem) 
 
 #[test]
 fn thousands_of_random_byte_strings_are_refused_without_panicking() {
-    let mut rng = Rng(0x5eed);
+    let mut rng = Rng::new(0x5eed);
     for i in 0..4000 {
-        let len = rng.below(if i % 10 == 0 { 4000 } else { 200 }) as usize;
-        let mut bytes = rng.bytes(len);
+        let len = rng.below(if i % 10 == 0 { 4000 } else { 200 });
+        let mut input = bytes(&mut rng, len);
         // Half of them start like a map, to get past the first byte.
-        if i % 2 == 0 && !bytes.is_empty() {
-            bytes[0] = 0x80 | (bytes[0] & 0x0f);
+        if i % 2 == 0 && !input.is_empty() {
+            input[0] = 0x80 | (input[0] & 0x0f);
         }
-        for r in decode_all(&bytes) {
+        for r in decode_all(&input) {
             assert!(
                 matches!(
                     r,
                     Err(DecodeError::Undecodable { .. } | DecodeError::BadVersion { .. })
                 ),
-                "{bytes:02x?}: {r:?}"
+                "{input:02x?}: {r:?}"
             );
         }
-        let topic_len = rng.below(12) as usize;
-        let topic = rng.bytes(topic_len);
-        let frames = [topic.as_slice(), bytes.as_slice()];
+        let topic_len = rng.below(12);
+        let topic = bytes(&mut rng, topic_len);
+        let frames = [topic.as_slice(), input.as_slice()];
         assert!(decode_event(&frames).is_err());
         assert!(decode_stream::<DeviceState, _>(&frames).is_err());
     }
@@ -109,7 +109,7 @@ fn random_value(rng: &mut Rng, depth: u32) -> Value {
         _ => Value::Object(
             (0..rng.below(6))
                 .map(|_| {
-                    let key = KEYS[rng.below(KEYS.len() as u64) as usize].to_string();
+                    let key = KEYS[rng.below(KEYS.len())].to_string();
                     (key, random_value(rng, depth + 1))
                 })
                 .collect(),
@@ -119,7 +119,7 @@ fn random_value(rng: &mut Rng, depth: u32) -> Value {
 
 #[test]
 fn thousands_of_random_well_formed_maps_are_refused_without_panicking() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     for _ in 0..3000 {
         let mut value = Value::Object(Default::default());
         for _ in 0..rng.below(6) {

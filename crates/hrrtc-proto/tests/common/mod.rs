@@ -514,24 +514,11 @@ pub fn mesh_chunk() -> MeshChunk {
     }
 }
 
-/// SplitMix64: a small, seeded, portable random source.
-pub struct Rng(pub u64);
+/// The project's one seeded random source (xoshiro256++, `hrrtc_core::rng`),
+/// so a failing input reproduces from its seed.
+pub use hrrtc_core::rng::Rng;
 
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `0..n` (n > 0).
-    pub fn below(&mut self, n: u64) -> u64 {
-        self.next_u64() % n
-    }
-
-    pub fn bytes(&mut self, len: usize) -> Vec<u8> {
-        (0..len).map(|_| self.next_u64() as u8).collect()
-    }
+/// `len` pseudo-random bytes from `rng`.
+pub fn bytes(rng: &mut Rng, len: usize) -> Vec<u8> {
+    (0..len).map(|_| rng.next_u64() as u8).collect()
 }

@@ -100,7 +100,7 @@ fn random_value(rng: &mut Rng, depth: u32) -> Value {
         2 => json!(rng.below(5)),
         3 => json!(-(rng.below(1000) as i64)),
         4 => json!((rng.next_u64() as f64 / u64::MAX as f64 - 0.5) * 4.0),
-        5 => json!(["scene", "start", "hello", "set_params", "x"][rng.below(5) as usize]),
+        5 => json!(["scene", "start", "hello", "set_params", "x"][rng.below(5)]),
         6 => Value::Array(
             (0..rng.below(5))
                 .map(|_| random_value(rng, depth + 1))

@@ -172,225 +172,268 @@ fn alone(scene: &'static str, operator: Operator, who: &str) -> Row {
     }
 }
 
+/// The rows of `table`, in the order they are printed.
 pub fn rows(table: Table) -> Vec<Row> {
     match table {
-        Table::OperatorAlone => ["crossing_planes", "narrow_tunnels"]
-            .into_iter()
-            .flat_map(|scene| {
-                [
-                    alone(scene, Operator::Person, "person"),
-                    alone(scene, Operator::PersonMouse, "person on the 6D mouse"),
-                    alone(scene, Operator::Haptic, "oracle"),
-                    Row {
-                        label: format!(
-                            "{scene}: person's device configurations (α = 0, no contact samples)"
-                        ),
-                        scene,
-                        alpha: 0.0,
-                        planner: interactive(
-                            0.0,
-                            ShooterKind::None,
-                            ShooterParams::default(),
-                            EllipseParams::default(),
-                        ),
-                        operator: Operator::Person,
-                        keep_first_plane: false,
-                        paper: None,
-                    },
-                ]
-            })
-            .collect(),
-        Table::PersonCompare => {
-            let scene = "crossing_planes";
-            let person = |mut r: Row, label: &str, operator: Operator| {
-                r.label = format!("{scene}: {label}");
-                r.operator = operator;
-                r
-            };
-            let mut rows: Vec<Row> = [0.0, 0.1, 0.5, 0.9]
-                .into_iter()
-                .map(|a| {
-                    person(
-                        hrrtc(scene, a, None),
-                        &format!("H-RRT-C α = {a}, person"),
-                        Operator::Person,
-                    )
-                })
-                .collect();
-            rows.push(person(
-                haptic_irrtc(scene),
-                "I-RRT-C, person",
-                Operator::Person,
-            ));
-            rows.push(person(
-                haptic_irrtc(scene),
-                "I-RRT-C, person on the 6D mouse",
-                Operator::PersonMouse,
-            ));
-            rows.push(person(
-                hrrtc(scene, 0.1, None),
-                "H-RRT-C α = 0.1, person on the 6D mouse",
-                Operator::PersonMouse,
-            ));
-            rows
-        }
-        Table::Person => ["crossing_planes", "narrow_tunnels"]
-            .into_iter()
-            .flat_map(|scene| {
-                let mut person = hrrtc(scene, 0.1, None);
-                person.label = format!("{scene}: H-RRT-C, person");
-                person.operator = Operator::Person;
-                let mut oracle = hrrtc(scene, 0.1, None);
-                oracle.label = format!("{scene}: H-RRT-C, oracle");
-                let mut alone = birrt(scene);
-                alone.label = format!("{scene}: BiRRT (no operator)");
-                [person, oracle, alone]
-            })
-            .collect(),
-        Table::Meshes => ["peg_in_hole", "ring_puzzle"]
-            .into_iter()
-            .flat_map(|scene| {
-                [hrrtc(scene, 0.1, None), haptic_irrtc(scene), birrt(scene)].map(|mut r| {
-                    r.label = format!("{scene}: {}", r.label);
-                    r
-                })
-            })
-            .collect(),
-        Table::Smoke => vec![
-            hrrtc("wall_hole", 0.0, None),
-            hrrtc("wall_hole", 0.5, None),
-            birrt("wall_hole"),
-        ],
-        // Table I: narrow tunnels, H-RRT-C against α; α = 1 is plain BiRRT.
-        Table::One => {
-            let mut r: Vec<Row> = [
-                (0.0, paper(135.0, 2110, 4218)),
-                (0.05, paper(60.0, 871, 1740)),
-                (0.1, paper(67.0, 924, 1846)),
-                (0.2, paper(27.0, 536, 1070)),
-                (0.5, paper(33.0, 661, 1320)),
-                (0.8, paper(28.0, 671, 1340)),
-                (0.95, paper(38.0, 669, 1336)),
-            ]
-            .into_iter()
-            .map(|(a, p)| hrrtc("narrow_tunnels", a, p))
-            .collect();
-            r.push(birrt("narrow_tunnels"));
-            r
-        }
-        // Table II: crossing planes, the earlier methods.
-        Table::Two => vec![
-            Row {
-                label: "RRT".into(),
-                scene: "crossing_planes",
-                alpha: 1.0,
-                planner: PlannerKind::Rrt,
-                operator: Operator::None,
-                keep_first_plane: false,
-                paper: paper(8037.0, 6919, 13836),
+        Table::One => table_one(),
+        Table::Two => table_two(),
+        Table::Three => table_three(),
+        Table::Ablation => ablation(),
+        Table::Meshes => meshes(),
+        Table::Smoke => smoke(),
+        Table::OperatorAlone => operator_alone(),
+        Table::Person => person(),
+        Table::PersonCompare => person_compare(),
+    }
+}
+
+/// The paper's two scenes, where the operator rows run.
+const PAPER_SCENES: [&str; 2] = ["crossing_planes", "narrow_tunnels"];
+
+/// Table I: narrow tunnels, H-RRT-C against α; α = 1 is plain BiRRT.
+fn table_one() -> Vec<Row> {
+    let mut r: Vec<Row> = [
+        (0.0, paper(135.0, 2110, 4218)),
+        (0.05, paper(60.0, 871, 1740)),
+        (0.1, paper(67.0, 924, 1846)),
+        (0.2, paper(27.0, 536, 1070)),
+        (0.5, paper(33.0, 661, 1320)),
+        (0.8, paper(28.0, 671, 1340)),
+        (0.95, paper(38.0, 669, 1336)),
+    ]
+    .into_iter()
+    .map(|(a, p)| hrrtc("narrow_tunnels", a, p))
+    .collect();
+    r.push(birrt("narrow_tunnels"));
+    r
+}
+
+/// Table II: crossing planes, the earlier methods.
+fn table_two() -> Vec<Row> {
+    vec![
+        Row {
+            label: "RRT".into(),
+            scene: "crossing_planes",
+            alpha: 1.0,
+            planner: PlannerKind::Rrt,
+            operator: Operator::None,
+            keep_first_plane: false,
+            paper: paper(8037.0, 6919, 13836),
+        },
+        Row {
+            label: "I-RRT-C (6D mouse)".into(),
+            operator: Operator::Mouse,
+            paper: paper(25.0, 961, 1920),
+            ..haptic_irrtc("crossing_planes")
+        },
+        Row {
+            paper: paper(17.0, 1105, 2202),
+            ..haptic_irrtc("crossing_planes")
+        },
+    ]
+}
+
+/// Table III: crossing planes, H-RRT-C against α.
+fn table_three() -> Vec<Row> {
+    [
+        (0.0, paper(15.0, 484, 966)),
+        (0.005, paper(18.0, 778, 1548)),
+        (0.01, paper(10.0, 669, 1336)),
+        (0.1, paper(12.0, 862, 1722)),
+        (0.3, paper(20.0, 926, 1850)),
+        (0.6, paper(21.0, 954, 1897)),
+        (0.9, paper(39.0, 1262, 2522)),
+    ]
+    .into_iter()
+    .map(|(a, p)| hrrtc("crossing_planes", a, p))
+    .collect()
+}
+
+/// The ablation: each term of the ellipse removed in turn, the orientation
+/// in contact fixed (I-RRT-C's rule), and the paper's contact plane kept for
+/// a whole episode, on crossing planes at α = 0.1; the last on narrow
+/// tunnels too, where it matters most.
+fn ablation() -> Vec<Row> {
+    let alpha = 0.1;
+    let base = ShooterParams::default();
+    let with = |label: &str, e: EllipseParams, fixed: bool| Row {
+        label: label.into(),
+        scene: "crossing_planes",
+        alpha,
+        planner: interactive(
+            alpha,
+            ShooterKind::Hrrtc,
+            ShooterParams {
+                fixed_orientation: fixed,
+                ..base
             },
-            Row {
-                label: "I-RRT-C (6D mouse)".into(),
-                operator: Operator::Mouse,
-                paper: paper(25.0, 961, 1920),
-                ..haptic_irrtc("crossing_planes")
+            e,
+        ),
+        operator: Operator::Haptic,
+        keep_first_plane: false,
+        paper: None,
+    };
+    let e = EllipseParams::default();
+    vec![
+        with("H-RRT-C (all terms)", e, false),
+        with(
+            "without the force term",
+            EllipseParams {
+                use_force: false,
+                ..e
             },
-            Row {
-                paper: paper(17.0, 1105, 2202),
-                ..haptic_irrtc("crossing_planes")
+            false,
+        ),
+        with(
+            "without the φ term",
+            EllipseParams {
+                use_phi: false,
+                ..e
             },
-        ],
-        // Table III: crossing planes, H-RRT-C against α.
-        Table::Three => [
-            (0.0, paper(15.0, 484, 966)),
-            (0.005, paper(18.0, 778, 1548)),
-            (0.01, paper(10.0, 669, 1336)),
-            (0.1, paper(12.0, 862, 1722)),
-            (0.3, paper(20.0, 926, 1850)),
-            (0.6, paper(21.0, 954, 1897)),
-            (0.9, paper(39.0, 1262, 2522)),
-        ]
+            false,
+        ),
+        with(
+            "without the θ term",
+            EllipseParams {
+                use_theta: false,
+                ..e
+            },
+            false,
+        ),
+        with("fixed orientation in contact", e, true),
+        Row {
+            label: "Haptic I-RRT-C".into(),
+            scene: "crossing_planes",
+            alpha,
+            planner: interactive(alpha, ShooterKind::Irrtc, base, EllipseParams::default()),
+            operator: Operator::Haptic,
+            keep_first_plane: false,
+            paper: None,
+        },
+        Row {
+            label: "keeping the first contact plane (the paper's rule)".into(),
+            keep_first_plane: true,
+            ..with("", e, false)
+        },
+        Row {
+            label: "narrow tunnels: H-RRT-C".into(),
+            scene: "narrow_tunnels",
+            ..with("", e, false)
+        },
+        Row {
+            label: "narrow tunnels: keeping the first contact plane".into(),
+            scene: "narrow_tunnels",
+            keep_first_plane: true,
+            ..with("", e, false)
+        },
+    ]
+}
+
+/// Contact planning on the mesh scenes: H-RRT-C, haptic I-RRT-C and BiRRT.
+fn meshes() -> Vec<Row> {
+    ["peg_in_hole", "ring_puzzle"]
         .into_iter()
-        .map(|(a, p)| hrrtc("crossing_planes", a, p))
-        .collect(),
-        // Each term of the ellipse removed in turn, the orientation in
-        // contact fixed (I-RRT-C's rule), and the paper's contact plane kept
-        // for a whole episode, on crossing planes at α = 0.1; the last on
-        // narrow tunnels too, where it matters most.
-        Table::Ablation => {
-            let alpha = 0.1;
-            let base = ShooterParams::default();
-            let with = |label: &str, e: EllipseParams, fixed: bool| Row {
-                label: label.into(),
-                scene: "crossing_planes",
-                alpha,
-                planner: interactive(
-                    alpha,
-                    ShooterKind::Hrrtc,
-                    ShooterParams {
-                        fixed_orientation: fixed,
-                        ..base
-                    },
-                    e,
-                ),
-                operator: Operator::Haptic,
-                keep_first_plane: false,
-                paper: None,
-            };
-            let e = EllipseParams::default();
-            vec![
-                with("H-RRT-C (all terms)", e, false),
-                with(
-                    "without the force term",
-                    EllipseParams {
-                        use_force: false,
-                        ..e
-                    },
-                    false,
-                ),
-                with(
-                    "without the φ term",
-                    EllipseParams {
-                        use_phi: false,
-                        ..e
-                    },
-                    false,
-                ),
-                with(
-                    "without the θ term",
-                    EllipseParams {
-                        use_theta: false,
-                        ..e
-                    },
-                    false,
-                ),
-                with("fixed orientation in contact", e, true),
+        .flat_map(|scene| {
+            [hrrtc(scene, 0.1, None), haptic_irrtc(scene), birrt(scene)].map(|mut r| {
+                r.label = format!("{scene}: {}", r.label);
+                r
+            })
+        })
+        .collect()
+}
+
+/// A quick check of the whole harness on wall_hole.
+fn smoke() -> Vec<Row> {
+    vec![
+        hrrtc("wall_hole", 0.0, None),
+        hrrtc("wall_hole", 0.5, None),
+        birrt("wall_hole"),
+    ]
+}
+
+/// The operators without the planner: the person's, the person's on the 6D
+/// mouse and the oracle's own trajectories, and the person's device
+/// configurations alone (α = 0, no contact samples).
+fn operator_alone() -> Vec<Row> {
+    PAPER_SCENES
+        .into_iter()
+        .flat_map(|scene| {
+            [
+                alone(scene, Operator::Person, "person"),
+                alone(scene, Operator::PersonMouse, "person on the 6D mouse"),
+                alone(scene, Operator::Haptic, "oracle"),
                 Row {
-                    label: "Haptic I-RRT-C".into(),
-                    scene: "crossing_planes",
-                    alpha,
-                    planner: interactive(alpha, ShooterKind::Irrtc, base, EllipseParams::default()),
-                    operator: Operator::Haptic,
+                    label: format!(
+                        "{scene}: person's device configurations (α = 0, no contact samples)"
+                    ),
+                    scene,
+                    alpha: 0.0,
+                    planner: interactive(
+                        0.0,
+                        ShooterKind::None,
+                        ShooterParams::default(),
+                        EllipseParams::default(),
+                    ),
+                    operator: Operator::Person,
                     keep_first_plane: false,
                     paper: None,
                 },
-                Row {
-                    label: "keeping the first contact plane (the paper's rule)".into(),
-                    keep_first_plane: true,
-                    ..with("", e, false)
-                },
-                Row {
-                    label: "narrow tunnels: H-RRT-C".into(),
-                    scene: "narrow_tunnels",
-                    ..with("", e, false)
-                },
-                Row {
-                    label: "narrow tunnels: keeping the first contact plane".into(),
-                    scene: "narrow_tunnels",
-                    keep_first_plane: true,
-                    ..with("", e, false)
-                },
             ]
-        }
-    }
+        })
+        .collect()
+}
+
+/// The paper's claim on the simulated person: H-RRT-C (α = 0.1) with the
+/// person, with the oracle, and BiRRT alone, on both paper scenes.
+fn person() -> Vec<Row> {
+    PAPER_SCENES
+        .into_iter()
+        .flat_map(|scene| {
+            let mut person = hrrtc(scene, 0.1, None);
+            person.label = format!("{scene}: H-RRT-C, person");
+            person.operator = Operator::Person;
+            let mut oracle = hrrtc(scene, 0.1, None);
+            oracle.label = format!("{scene}: H-RRT-C, oracle");
+            let mut alone = birrt(scene);
+            alone.label = format!("{scene}: BiRRT (no operator)");
+            [person, oracle, alone]
+        })
+        .collect()
+}
+
+/// The paper's comparisons with the simulated person on crossing planes: α
+/// across its range, I-RRT-C, and the 6D mouse.
+fn person_compare() -> Vec<Row> {
+    let scene = "crossing_planes";
+    let person = |mut r: Row, label: &str, operator: Operator| {
+        r.label = format!("{scene}: {label}");
+        r.operator = operator;
+        r
+    };
+    let mut rows: Vec<Row> = [0.0, 0.1, 0.5, 0.9]
+        .into_iter()
+        .map(|a| {
+            person(
+                hrrtc(scene, a, None),
+                &format!("H-RRT-C α = {a}, person"),
+                Operator::Person,
+            )
+        })
+        .collect();
+    rows.push(person(
+        haptic_irrtc(scene),
+        "I-RRT-C, person",
+        Operator::Person,
+    ));
+    rows.push(person(
+        haptic_irrtc(scene),
+        "I-RRT-C, person on the 6D mouse",
+        Operator::PersonMouse,
+    ));
+    rows.push(person(
+        hrrtc(scene, 0.1, None),
+        "H-RRT-C α = 0.1, person on the 6D mouse",
+        Operator::PersonMouse,
+    ));
+    rows
 }

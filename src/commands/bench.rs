@@ -11,7 +11,7 @@
 //! the planner daemon and the virtual arm over loopback, as `hrrtc demo`
 //! runs them (`experiments::realtime`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -24,7 +24,7 @@ use hrrtc_core::scene::Scene;
 use crate::experiments::lockstep::{self, Operator, RunConfig, RunResult};
 use crate::experiments::realtime;
 use crate::experiments::report;
-use crate::experiments::scenarios::{rows, with_person, Table, Who};
+use crate::experiments::scenarios::{rows, with_person, Row, Table, Who};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -72,6 +72,30 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let (seeds, cap) = seeds_and_cap(&args)?;
+    let table = select_rows(&args)?;
+    let (name, title) = name_and_title(&args, seeds, cap);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    // Each run's line is on disk as soon as the run ends, so an interrupted
+    // table loses only the runs in progress.
+    let partial = args.out.join(format!("{name}.partial.csv"));
+    let scenes = load_scenes(&table, &args.scenes)?;
+    let started = Instant::now();
+    let results = run_table(&args, &table, &scenes, seeds, cap, &partial)?;
+    let total = started.elapsed().as_secs_f64();
+    write_table(&args, &table, &results, &name, &title, cap, total)?;
+    // The whole table is written: the partial file has served.
+    let _ = std::fs::remove_file(&partial);
+    eprintln!(
+        "wrote {}/{name}.{{csv,log,md}} in {total:.0} s",
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Seeds per row and the cap (s): `--quick` is 2 seeds and 30 s.
+fn seeds_and_cap(args: &Args) -> anyhow::Result<(u64, f64)> {
     let (seeds, cap) = if args.quick {
         (2, 30.0)
     } else {
@@ -80,6 +104,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !(cap.is_finite() && cap > 0.0) {
         anyhow::bail!("--cap must be a positive number of seconds");
     }
+    Ok((seeds, cap))
+}
+
+/// The table's rows with the person in the oracle's place if asked, less
+/// the rows `--alpha`, `--rows` and `--realtime` leave out.
+fn select_rows(args: &Args) -> anyhow::Result<Vec<Row>> {
     let mut table = rows(args.table);
     if args.operator == Who::Person {
         table = with_person(table);
@@ -111,7 +141,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             anyhow::bail!("no row of this table can run in real time");
         }
     }
-    let table_name = match args.table {
+    Ok(table)
+}
+
+/// The stem of a table's files, before the suffixes of the options.
+fn file_stem(table: Table) -> &'static str {
+    match table {
         Table::One => "table1",
         Table::Two => "table2",
         Table::Three => "table3",
@@ -121,15 +156,20 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Table::OperatorAlone => "operator_alone",
         Table::Person => "person",
         Table::PersonCompare => "person_compare",
-    };
+    }
+}
+
+/// The name of the output files (a suffix per option that changes what the
+/// table measures, so no run overwrites another's) and the printed title.
+fn name_and_title(args: &Args, seeds: u64, cap: f64) -> (String, String) {
     let mut table_name = match args.operator {
-        Who::Table => table_name.to_string(),
-        Who::Person => format!("{table_name}_person"),
+        Who::Table => file_stem(args.table).to_string(),
+        Who::Person => format!("{}_person", file_stem(args.table)),
     };
     if !args.rows.is_empty() {
         table_name += "_rows";
     }
-    let (name, title) = if args.realtime {
+    if args.realtime {
         let name = format!("{table_name}_realtime");
         let title = format!(
             "{name}: {seeds} seeds, cap {cap} s of wall clock, daemon and arm over loopback"
@@ -146,72 +186,69 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             format!("{table_name}_{}it", args.iterations_per_tick)
         };
         (name, title)
-    };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-    // Each run's line is on disk as soon as the run ends, so an interrupted
-    // table loses only the runs in progress.
-    let partial = args.out.join(format!("{name}.partial.csv"));
-    let jobs_at_once = if args.realtime { 1 } else { args.jobs.max(1) };
-    // Scenes and their arm worlds (distance fields) are built once.
-    let mut scenes: Vec<(&str, Arc<Scene>, Arc<ArmWorld>)> = Vec::new();
-    for r in &table {
-        if !scenes.iter().any(|s| s.0 == r.scene) {
-            let scene = Arc::new(Scene::load(args.scenes.join(format!("{}.toml", r.scene)))?);
+    }
+}
+
+/// A scene of the table with its arm world (the distance field), built
+/// once for all the runs on it.
+struct LoadedScene {
+    name: &'static str,
+    scene: Arc<Scene>,
+    world: Arc<ArmWorld>,
+}
+
+fn load_scenes(table: &[Row], dir: &Path) -> anyhow::Result<Vec<LoadedScene>> {
+    let mut scenes: Vec<LoadedScene> = Vec::new();
+    for r in table {
+        if !scenes.iter().any(|s| s.name == r.scene) {
+            let scene = Arc::new(Scene::load(dir.join(format!("{}.toml", r.scene)))?);
             let world = Arc::new(
                 ArmWorld::build(&scene)
                     .with_context(|| format!("distance field of {}", r.scene))?,
             );
-            scenes.push((r.scene, scene, world));
+            scenes.push(LoadedScene {
+                name: r.scene,
+                scene,
+                world,
+            });
         }
     }
+    Ok(scenes)
+}
+
+/// Each row's runs, one per seed, in seed order.
+type Runs = Vec<Vec<(u64, RunResult)>>;
+
+/// Every row with every seed, `--jobs` runs at a time (one in real time),
+/// rewriting the partial CSV after each run. The first run that fails ends
+/// the table with its error.
+fn run_table(
+    args: &Args,
+    table: &[Row],
+    scenes: &[LoadedScene],
+    seeds: u64,
+    cap: f64,
+    partial: &Path,
+) -> anyhow::Result<Runs> {
+    let jobs_at_once = if args.realtime { 1 } else { args.jobs.max(1) };
     let jobs: Vec<(usize, u64)> = (0..table.len())
         .flat_map(|i| (1..=seeds).map(move |s| (i, s)))
         .collect();
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Vec<(u64, RunResult)>>> = Mutex::new(vec![Vec::new(); table.len()]);
+    let results: Mutex<Runs> = Mutex::new(vec![Vec::new(); table.len()]);
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    let started = Instant::now();
     std::thread::scope(|s| {
         for _ in 0..jobs_at_once {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(i, seed)) = jobs.get(k) else { break };
                 let row = &table[i];
-                let (_, scene, world) = scenes.iter().find(|x| x.0 == row.scene).expect("scene loaded");
-                let cfg = RunConfig {
-                    scene: scene.clone(),
-                    world: (row.operator != Operator::None).then(|| world.clone()),
-                    planner: row.planner.clone(),
-                    operator: row.operator,
-                    seed,
-                    cap,
-                    keep_first_plane: row.keep_first_plane,
-                    iterations_per_tick: args.iterations_per_tick,
-                };
-                let outcome = if args.realtime {
-                    let file = args.scenes.join(format!("{}.toml", row.scene));
-                    realtime::run(row, &file, scene, world, seed, cap)
-                } else {
-                    lockstep::run(&cfg)
-                };
-                match outcome {
+                match run_one(args, row, scenes, seed, cap) {
                     Ok(r) => {
-                        eprintln!(
-                            "[{:>4}/{}] {} α={} seed {seed}: {} in {:.1} s ({}), {} nodes, {:.1} s CPU",
-                            k + 1,
-                            jobs.len(),
-                            row.label,
-                            row.alpha,
-                            if r.solved { "solved" } else { "NOT solved" },
-                            r.time_s,
-                            if args.realtime { "wall clock" } else { "virtual" },
-                            r.nodes,
-                            r.cpu_s
-                        );
+                        log_run(args, (k, jobs.len()), row, seed, &r);
                         let mut all = results.lock().expect("results");
                         all.get_mut(i).expect("row").push((seed, r));
-                        if let Err(e) = report::write(&partial, &report::csv(&table, &all)) {
+                        if let Err(e) = report::write(partial, &report::csv(table, &all)) {
                             eprintln!("{e:#}");
                         }
                     }
@@ -226,54 +263,97 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(e) = failure.into_inner().expect("failure") {
         return Err(e);
     }
-    let total = started.elapsed().as_secs_f64();
     let mut results = results.into_inner().expect("results");
     for r in &mut results {
         r.sort_by_key(|x| x.0);
     }
+    Ok(results)
+}
+
+/// One run of `row` with `seed`: in lockstep, or on the wall clock.
+fn run_one(
+    args: &Args,
+    row: &Row,
+    scenes: &[LoadedScene],
+    seed: u64,
+    cap: f64,
+) -> anyhow::Result<RunResult> {
+    let loaded = scenes
+        .iter()
+        .find(|x| x.name == row.scene)
+        .expect("scene loaded");
+    if args.realtime {
+        let file = args.scenes.join(format!("{}.toml", row.scene));
+        return realtime::run(row, &file, &loaded.scene, &loaded.world, seed, cap);
+    }
+    lockstep::run(&RunConfig {
+        scene: loaded.scene.clone(),
+        world: (row.operator != Operator::None).then(|| loaded.world.clone()),
+        planner: row.planner.clone(),
+        operator: row.operator,
+        seed,
+        cap,
+        keep_first_plane: row.keep_first_plane,
+        iterations_per_tick: args.iterations_per_tick,
+    })
+}
+
+/// The progress line of run `k` of `of`.
+fn log_run(args: &Args, (k, of): (usize, usize), row: &Row, seed: u64, r: &RunResult) {
+    eprintln!(
+        "[{:>4}/{}] {} α={} seed {seed}: {} in {:.1} s ({}), {} nodes, {:.1} s CPU",
+        k + 1,
+        of,
+        row.label,
+        row.alpha,
+        if r.solved { "solved" } else { "NOT solved" },
+        r.time_s,
+        if args.realtime {
+            "wall clock"
+        } else {
+            "virtual"
+        },
+        r.nodes,
+        r.cpu_s
+    );
+}
+
+/// The table printed and written: CSV, OMPL log, Markdown, and for the α
+/// tables (I and III) the plots of time and nodes against α.
+fn write_table(
+    args: &Args,
+    table: &[Row],
+    results: &Runs,
+    name: &str,
+    title: &str,
+    cap: f64,
+    total: f64,
+) -> anyhow::Result<()> {
     let summaries: Vec<_> = results
         .iter()
         .map(|r| report::summarize(&r.iter().map(|x| x.1.clone()).collect::<Vec<_>>()))
         .collect();
-    println!("{}", report::table(&title, &table, &summaries, cap));
+    println!("{}", report::table(title, table, &summaries, cap));
+    let file = |suffix: &str| args.out.join(format!("{name}{suffix}"));
+    report::write(&file(".csv"), &report::csv(table, results))?;
     report::write(
-        &args.out.join(format!("{name}.csv")),
-        &report::csv(&table, &results),
+        &file(".log"),
+        &report::ompl_log(&format!("hrrtc {name}"), table, results, cap, total),
     )?;
-    report::write(
-        &args.out.join(format!("{name}.log")),
-        &report::ompl_log(&format!("hrrtc {name}"), &table, &results, cap, total),
-    )?;
-    report::write(
-        &args.out.join(format!("{name}.md")),
-        &report::table(&title, &table, &summaries, cap),
-    )?;
+    report::write(&file(".md"), &report::table(title, table, &summaries, cap))?;
     if matches!(args.table, Table::One | Table::Three) {
         let scene = table[0].scene;
-        report::write(
-            &args.out.join(format!("{name}_time.svg")),
-            &report::alpha_plot(
-                &format!("{scene}: time against α"),
-                &table,
-                &summaries,
-                true,
-            ),
-        )?;
-        report::write(
-            &args.out.join(format!("{name}_nodes.svg")),
-            &report::alpha_plot(
-                &format!("{scene}: nodes against α"),
-                &table,
-                &summaries,
-                false,
-            ),
-        )?;
+        for (suffix, what, time) in [("_time.svg", "time", true), ("_nodes.svg", "nodes", false)] {
+            report::write(
+                &file(suffix),
+                &report::alpha_plot(
+                    &format!("{scene}: {what} against α"),
+                    table,
+                    &summaries,
+                    time,
+                ),
+            )?;
+        }
     }
-    // The whole table is written: the partial file has served.
-    let _ = std::fs::remove_file(&partial);
-    eprintln!(
-        "wrote {}/{name}.{{csv,log,md}} in {total:.0} s",
-        args.out.display()
-    );
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context};
 use hrrtc_core::contact::{face_distance, ContactShooter, Rejection, ShooterKind, ShooterParams};
-use hrrtc_core::contact::{haptic_ellipse, EllipseParams};
+use hrrtc_core::contact::{haptic_ellipse, Contact, Ellipse, EllipseParams};
 use hrrtc_core::contact::{
     ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
@@ -120,32 +120,11 @@ fn arr(v: &Vector3<Real>) -> [Real; 3] {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene = Arc::new(Scene::load(&args.scene)?);
-    let p = numbers::<7>("pose", &args.pose)?;
-    let rotation =
-        unit_quaternion([p[3], p[4], p[5], p[6]]).map_err(|m| anyhow::anyhow!("--pose: {m}"))?;
-    let pose = Config::from_parts(Translation3::new(p[0], p[1], p[2]), rotation);
-    let force = Vector3::from(numbers::<3>("force", &args.force)?);
-    let motion = Vector3::from(numbers::<3>("motion", &args.motion)?);
-    let resolution = args
-        .resolution
-        .unwrap_or(PlannerSettings::for_scene(&scene).resolution);
-    if !(resolution.is_finite() && resolution > 0.0) {
-        bail!("--resolution must be a positive length");
-    }
-
-    let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
+    let push = Push::from_args(&args, &scene)?;
     let sampling = EllipseParams::default();
-    let state = OperatorState::update(None, &DeviceReading { pose, force }, &detector, &sampling)
-        .map_err(|e| anyhow::anyhow!("--pose: {e}"))?;
-    let Some(mut contact) = state.contact else {
-        bail!(
-            "the part at this pose touches nothing (contact starts within {DEFAULT_CONTACT_THRESHOLD} m of an \
-             obstacle, or in collision): move it onto a surface"
-        );
-    };
-    contact.delta_p = motion;
+    let contact = contact_of(&scene, &push, &sampling)?;
 
-    let validator = Validator::for_scene(&scene, resolution);
+    let validator = Validator::for_scene(&scene, push.resolution);
     let kind = match args.shooter {
         Shooter::Hrrtc => ShooterKind::Hrrtc,
         Shooter::Irrtc => ShooterKind::Irrtc,
@@ -155,65 +134,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // The ellipse of this contact with the given motion, as the operator
     // state would carry it.
     let drawn_in = haptic_ellipse(&contact, &sampling, 0.0);
-    let ellipse = (kind == ShooterKind::Hrrtc).then_some(drawn_in);
     let mut rng = Rng::new(args.seed);
-    let (mut accepted, mut rejected) = (Vec::new(), 0);
-    let mut rejections = Rejections::default();
-    let margin = resolution / 2.0;
-    let far = 10.0 * (margin + params.tolerance);
-    for _ in 0..args.n {
-        let shot = shooter.shoot(&contact, Some(&drawn_in), &pose, &validator, &mut rng);
-        match shot.outcome {
-            Ok(q) => accepted.push(Accepted {
-                pose: pose_from_config(&q),
-                point: arr(&shot.point.coords),
-                distance_to_surface: face_distance(
-                    &scene.world,
-                    &q,
-                    &contact,
-                    far,
-                    params.tolerance,
-                )
-                .unwrap_or(Real::INFINITY),
-                distance_to_nearest: scene
-                    .world
-                    .distance(&q, far)
-                    .map_or(Real::INFINITY, |d| d.1),
-            }),
-            Err(why) => {
-                rejected += 1;
-                *match why {
-                    Rejection::OutOfBounds => &mut rejections.out_of_bounds,
-                    Rejection::Penetrating => &mut rejections.penetrating,
-                    Rejection::Floating => &mut rejections.floating,
-                    Rejection::NoPoint => &mut rejections.no_point,
-                } += 1;
-            }
-        }
-    }
-    if accepted.is_empty() && args.n > 0 {
-        tracing::warn!(
-            draws = args.n,
-            out_of_bounds = rejections.out_of_bounds,
-            penetrating = rejections.penetrating,
-            floating = rejections.floating,
-            no_point = rejections.no_point,
-            "no contact configuration was accepted"
-        );
-    }
+    let margin = push.resolution / 2.0;
+    let draws = Draws {
+        scene: &scene,
+        shooter: &shooter,
+        validator: &validator,
+        contact: &contact,
+        ellipse: &drawn_in,
+        pose: &push.pose,
+        // Distances are looked for this far: far past the contact band.
+        far: 10.0 * (margin + params.tolerance),
+        tolerance: params.tolerance,
+    };
+    let (accepted, rejected, rejections) = draws.run(args.n, &mut rng);
     let report = Report {
         contact_point: arr(&contact.point.coords),
         normal: arr(&contact.normal),
         tangent: arr(&contact.tangent),
-        ellipse: ellipse.map(|e| EllipseJson {
-            center: arr(&e.center.coords),
-            major_axis: arr(&e.major_axis),
-            semi_major: e.semi_major,
-            semi_minor: e.semi_minor,
-            theta: e.theta,
-            phi: e.phi,
-            area: e.area(),
-        }),
+        ellipse: (kind == ShooterKind::Hrrtc).then(|| EllipseJson::of(&drawn_in)),
         accepted,
         rejected,
         rejections,
@@ -221,8 +160,151 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
-        return Ok(ExitCode::SUCCESS);
+    } else {
+        print_report(&report);
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The push asked for: the part's pose, the operator's force, the last
+/// device motion, and the edge-validation step.
+struct Push {
+    pose: Config,
+    force: Vector3<Real>,
+    motion: Vector3<Real>,
+    resolution: Real,
+}
+
+impl Push {
+    fn from_args(args: &Args, scene: &Scene) -> anyhow::Result<Push> {
+        let p = numbers::<7>("pose", &args.pose)?;
+        let rotation = unit_quaternion([p[3], p[4], p[5], p[6]])
+            .map_err(|m| anyhow::anyhow!("--pose: {m}"))?;
+        let pose = Config::from_parts(Translation3::new(p[0], p[1], p[2]), rotation);
+        let force = Vector3::from(numbers::<3>("force", &args.force)?);
+        let motion = Vector3::from(numbers::<3>("motion", &args.motion)?);
+        let resolution = args
+            .resolution
+            .unwrap_or(PlannerSettings::for_scene(scene).resolution);
+        if !(resolution.is_finite() && resolution > 0.0) {
+            bail!("--resolution must be a positive length");
+        }
+        Ok(Push {
+            pose,
+            force,
+            motion,
+            resolution,
+        })
+    }
+}
+
+/// The contact the operator state finds for `push`, as the daemon's
+/// OperatorThread computes it, with the push's motion as its Δp.
+fn contact_of(scene: &Scene, push: &Push, sampling: &EllipseParams) -> anyhow::Result<Contact> {
+    let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
+    let reading = DeviceReading {
+        pose: push.pose,
+        force: push.force,
+    };
+    let state = OperatorState::update(None, &reading, &detector, sampling)
+        .map_err(|e| anyhow::anyhow!("--pose: {e}"))?;
+    let Some(mut contact) = state.contact else {
+        bail!(
+            "the part at this pose touches nothing (contact starts within {DEFAULT_CONTACT_THRESHOLD} m of an \
+             obstacle, or in collision): move it onto a surface"
+        );
+    };
+    contact.delta_p = push.motion;
+    Ok(contact)
+}
+
+/// What the draws are made with.
+struct Draws<'a> {
+    scene: &'a Scene,
+    shooter: &'a ContactShooter,
+    validator: &'a Validator,
+    contact: &'a Contact,
+    ellipse: &'a Ellipse,
+    pose: &'a Config,
+    far: Real,
+    tolerance: Real,
+}
+
+impl Draws<'_> {
+    /// `n` draws: the accepted configurations with their distances, and the
+    /// rejections by reason.
+    fn run(&self, n: usize, rng: &mut Rng) -> (Vec<Accepted>, usize, Rejections) {
+        let (mut accepted, mut rejected) = (Vec::new(), 0);
+        let mut rejections = Rejections::default();
+        for _ in 0..n {
+            let shot = self.shooter.shoot(
+                self.contact,
+                Some(self.ellipse),
+                self.pose,
+                self.validator,
+                rng,
+            );
+            match shot.outcome {
+                Ok(q) => accepted.push(self.accepted(&q, &shot.point.coords)),
+                Err(why) => {
+                    rejected += 1;
+                    *rejections.count(why) += 1;
+                }
+            }
+        }
+        if accepted.is_empty() && n > 0 {
+            tracing::warn!(
+                draws = n,
+                out_of_bounds = rejections.out_of_bounds,
+                penetrating = rejections.penetrating,
+                floating = rejections.floating,
+                no_point = rejections.no_point,
+                "no contact configuration was accepted"
+            );
+        }
+        (accepted, rejected, rejections)
+    }
+
+    fn accepted(&self, q: &Config, point: &Vector3<Real>) -> Accepted {
+        let world = &self.scene.world;
+        Accepted {
+            pose: pose_from_config(q),
+            point: arr(point),
+            distance_to_surface: face_distance(world, q, self.contact, self.far, self.tolerance)
+                .unwrap_or(Real::INFINITY),
+            distance_to_nearest: world.distance(q, self.far).map_or(Real::INFINITY, |d| d.1),
+        }
+    }
+}
+
+impl Rejections {
+    fn count(&mut self, why: Rejection) -> &mut usize {
+        match why {
+            Rejection::OutOfBounds => &mut self.out_of_bounds,
+            Rejection::Penetrating => &mut self.penetrating,
+            Rejection::Floating => &mut self.floating,
+            Rejection::NoPoint => &mut self.no_point,
+        }
+    }
+}
+
+impl EllipseJson {
+    fn of(e: &Ellipse) -> EllipseJson {
+        EllipseJson {
+            center: arr(&e.center.coords),
+            major_axis: arr(&e.major_axis),
+            semi_major: e.semi_major,
+            semi_minor: e.semi_minor,
+            theta: e.theta,
+            phi: e.phi,
+            area: e.area(),
+        }
+    }
+}
+
+/// The report as text: the contact, the ellipse, the counts, and each
+/// accepted configuration.
+fn print_report(report: &Report) {
     let v = |a: [Real; 3]| format!("[{:.4}, {:.4}, {:.4}]", a[0], a[1], a[2]);
     println!(
         "contact point {}  normal {}  tangent {}",
@@ -261,5 +343,4 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             p[0], p[1], p[2], q[0], q[1], q[2], q[3], a.distance_to_surface, a.distance_to_nearest
         );
     }
-    Ok(ExitCode::SUCCESS)
 }

@@ -22,7 +22,7 @@ use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::scene::Scene;
 use hrrtc_proto::{Command, Link, SourceCounts, Status};
-use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams, Summary};
+use hrrtcd::{Daemon, DaemonConfig, DaemonHandle, Endpoints, PlannerParams, Summary};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -72,6 +72,63 @@ const LINK_WAIT: Duration = Duration::from_secs(5);
 const CONTROL_TIMEOUT: Duration = Duration::from_secs(2);
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    check(&args)?;
+    let scene =
+        Scene::load(&args.scene).with_context(|| format!("loading {}", args.scene.display()))?;
+    eprintln!(
+        "hrrtc demo: {} ({}), seed {}, α {}",
+        scene.name,
+        args.scene.display(),
+        args.seed,
+        args.alpha
+    );
+    // The arm's distance field first, so that its build does not take CPU
+    // from the planner.
+    let (arm, operator) = arm_and_operator(&scene, args.seed)?;
+    let daemon = start_daemon(&args)?;
+    let endpoints = daemon.endpoints().clone();
+    let client = format!("hrrtc demo {}", env!("CARGO_PKG_VERSION"));
+    net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
+    let link = NetArm::spawn(
+        arm,
+        Box::new(operator),
+        ServoConfig::default(),
+        NetConfig {
+            rate_hz: args.rate,
+            ..NetConfig::for_endpoints(&endpoints.device, &endpoints.publish)
+        },
+    )
+    .context("connecting the arm")?;
+    wait_before_planning(&args, &daemon);
+    net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
+        .context("starting the planner")?;
+    watch(&daemon, &link, args.time_limit);
+
+    let path = daemon.path();
+    if let (Some(path), true) = (&path, args.view.is_some()) {
+        write_path(&args.output, path)?;
+    }
+    if args.view.is_some() && args.hold > 0.0 {
+        eprintln!("the view stays up {} s (Ctrl-C ends it)", args.hold);
+        std::thread::sleep(Duration::from_secs_f64(args.hold));
+    }
+    let report = link.stop();
+    let summary = daemon.join().context("stopping the daemon")?;
+    print_summary(&summary, &report, args.time_limit);
+    match path {
+        Some(path) if summary.status.solved => {
+            write_path(&args.output, &path)?;
+            print_path(&path, &summary, &args.output);
+            Ok(ExitCode::SUCCESS)
+        }
+        _ => {
+            println!("not solved within {} s", args.time_limit);
+            Ok(ExitCode::from(2))
+        }
+    }
+}
+
+fn check(args: &Args) -> anyhow::Result<()> {
     if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
         bail!("--time-limit must be a positive number of seconds");
     }
@@ -82,36 +139,35 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     {
         bail!("--hold and --view-wait are seconds, 0 or more");
     }
-    let scene =
-        Scene::load(&args.scene).with_context(|| format!("loading {}", args.scene.display()))?;
-    eprintln!(
-        "hrrtc demo: {} ({}), seed {}, α {}",
-        scene.name,
-        args.scene.display(),
-        args.seed,
-        args.alpha
-    );
+    Ok(())
+}
 
-    // The arm's distance field first, so that its build does not take CPU
-    // from the planner.
+/// The virtual arm at the scene's start, and the operator who goes back and
+/// forth along the scene's route (start to goal when it has none).
+fn arm_and_operator(scene: &Scene, seed: u64) -> anyhow::Result<(VirtualArm, BackAndForth)> {
     let built = Instant::now();
-    let world = Arc::new(ArmWorld::build(&scene).context("building the arm's distance field")?);
-    let params = ArmParams::for_scene(&scene);
+    let world = Arc::new(ArmWorld::build(scene).context("building the arm's distance field")?);
+    let params = ArmParams::for_scene(scene);
     let arm = VirtualArm::new(world, params, scene.start).context("the virtual arm")?;
     let route = if scene.route.is_empty() {
         vec![scene.start, scene.goal]
     } else {
         scene.route.clone()
     };
-    let operator = BackAndForth::new(route, scene.space.radius, RouteParams::default(), args.seed);
+    let operator = BackAndForth::new(route, scene.space.radius, RouteParams::default(), seed);
     eprintln!(
         "arm ready in {:.1} s (workspace scale {:.2})",
         built.elapsed().as_secs_f64(),
         arm.params().scale
     );
+    Ok((arm, operator))
+}
 
+/// The embedded daemon on free ports (the demo never collides with a
+/// daemon already running), its planner not started, with the viewer if
+/// `--view` asks for it.
+fn start_daemon(args: &Args) -> anyhow::Result<DaemonHandle> {
     let daemon = Daemon::start(DaemonConfig {
-        // Free ports: the demo never collides with a daemon already running.
         endpoints: Endpoints::loopback_any_port(),
         scene: Some(args.scene.clone()),
         start: false,
@@ -133,27 +189,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }
         eprintln!("view: http://{address}/");
     }
-    let endpoints = daemon.endpoints().clone();
+    let endpoints = daemon.endpoints();
     eprintln!(
         "daemon on {} (device), {} (publish), {} (control)",
         endpoints.device, endpoints.publish, endpoints.control
     );
+    Ok(daemon)
+}
 
-    let client = format!("hrrtc demo {}", env!("CARGO_PKG_VERSION"));
-    net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
-    let link = NetArm::spawn(
-        arm,
-        Box::new(operator),
-        ServoConfig::default(),
-        NetConfig {
-            rate_hz: args.rate,
-            ..NetConfig::for_endpoints(&endpoints.device, &endpoints.publish)
-        },
-    )
-    .context("connecting the arm")?;
-
-    // Plan with the operator from the first sample: wait for the daemon to
-    // see the arm, then start.
+/// Plan with the operator from the first sample: wait for the daemon to
+/// see the arm and, with `--view`, for a page to open the view.
+fn wait_before_planning(args: &Args, daemon: &DaemonHandle) {
     let waited = Instant::now();
     while daemon.status().link != Link::Up && waited.elapsed() < LINK_WAIT {
         std::thread::sleep(Duration::from_millis(10));
@@ -170,9 +216,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             std::thread::sleep(Duration::from_millis(10));
         }
     }
-    net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
-        .context("starting the planner")?;
+}
 
+/// Shows the progress line (redrawn on a terminal, else a line every few
+/// seconds) until solved or `time_limit` seconds.
+fn watch(daemon: &DaemonHandle, link: &NetArm, time_limit: f64) {
     let started = Instant::now();
     let live = std::io::stderr().is_terminal();
     let mut last_log = started;
@@ -188,52 +236,35 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             eprintln!("{line}");
             last_log = Instant::now();
         }
-        if status.solved || started.elapsed().as_secs_f64() >= args.time_limit {
+        if status.solved || started.elapsed().as_secs_f64() >= time_limit {
             break;
         }
     }
     if live {
         eprintln!();
     }
-    let path = daemon.path();
-    if let (Some(path), true) = (&path, args.view.is_some()) {
-        write_path(&args.output, path)?;
-    }
-    if args.view.is_some() && args.hold > 0.0 {
-        eprintln!("the view stays up {} s (Ctrl-C ends it)", args.hold);
-        std::thread::sleep(Duration::from_secs_f64(args.hold));
-    }
+}
 
-    let report = link.stop();
-    let summary = daemon.join().context("stopping the daemon")?;
-    print_summary(&summary, &report, args.time_limit);
-    match path {
-        Some(path) if summary.status.solved => {
-            write_path(&args.output, &path)?;
-            let from = |t: &Option<std::collections::BTreeMap<&str, usize>>| {
-                t.as_ref()
-                    .map(|t| {
-                        t.iter()
-                            .map(|(k, v)| format!("{v} {k}"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    })
-                    .unwrap_or_default()
-            };
-            println!(
-                "path: {} waypoints ({}) written to {}; before shortcutting: {}",
-                path.waypoints.len(),
-                from(&summary.path_sources),
-                args.output.display(),
-                from(&summary.raw_path_sources)
-            );
-            Ok(ExitCode::SUCCESS)
-        }
-        _ => {
-            println!("not solved within {} s", args.time_limit);
-            Ok(ExitCode::from(2))
-        }
-    }
+/// The solution's line: its waypoints by source, after and before
+/// shortcutting.
+fn print_path(path: &hrrtc_proto::Path, summary: &Summary, output: &Path) {
+    let from = |t: &Option<std::collections::BTreeMap<&str, usize>>| {
+        t.as_ref()
+            .map(|t| {
+                t.iter()
+                    .map(|(k, v)| format!("{v} {k}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default()
+    };
+    println!(
+        "path: {} waypoints ({}) written to {}; before shortcutting: {}",
+        path.waypoints.len(),
+        from(&summary.path_sources),
+        output.display(),
+        from(&summary.raw_path_sources)
+    );
 }
 
 /// The live line: time, roadmap, per-source counts (accepted/drawn), the

@@ -79,64 +79,10 @@ struct Report {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    // A limit past a year is a mistake, and past 10^19 s cannot be a Duration.
-    if !(args.time_limit.is_finite() && args.time_limit > 0.0 && args.time_limit <= 3.2e7) {
-        anyhow::bail!("--time-limit must be a positive number of seconds, at most 3.2e7 (a year)");
-    }
-    // Shortcuts run after the time limit; each costs up to an edge check.
-    if args.shortcut > 100_000 {
-        anyhow::bail!("--shortcut must be at most 100000 attempts");
-    }
+    check(&args)?;
     let scene = Arc::new(Scene::load(&args.scene)?);
-    let mut settings = PlannerSettings::for_scene(&scene);
-    settings.seed = args.seed;
-    settings.shortcut_iterations = args.shortcut;
-    if let Some(r) = args.resolution {
-        settings.resolution = r;
-    }
-    if args.range.is_some() {
-        settings.range = args.range;
-    }
-    let (mut planner, name): (Box<dyn Planner>, _) = match args.planner {
-        PlannerKind::Rrt => (
-            Box::new(Rrt::new(Problem::of(&scene), &scene.world, settings)?),
-            "rrt",
-        ),
-        PlannerKind::Birrt => (
-            Box::new(BiRrt::new(Problem::of(&scene), &scene.world, settings)?),
-            "birrt",
-        ),
-    };
-
-    let started = Instant::now();
-    let limits = Limits {
-        time: Some(Duration::from_secs_f64(args.time_limit)),
-        iterations: args.max_iterations,
-    };
-    let quiet = args.json;
-    let solved = planner::run(
-        planner.as_mut(),
-        limits,
-        Duration::from_millis(200),
-        |b, t| {
-            if !quiet {
-                let s = b.stats();
-                eprint!(
-                    "\r{:>8.1} s  {:>9} iterations  {:>8} nodes  {:>9} edges  {:>6} components",
-                    t.as_secs_f64(),
-                    s.iterations,
-                    s.nodes,
-                    s.edges,
-                    s.components
-                );
-                let _ = std::io::stderr().flush();
-            }
-        },
-    );
-    let time_s = started.elapsed().as_secs_f64();
-    if !quiet {
-        eprintln!();
-    }
+    let (mut planner, name) = planner_for(&args, &scene)?;
+    let (solved, time_s) = grow(planner.as_mut(), &args);
 
     let base = planner.base_mut();
     if let (Some(out), Some(raw)) = (&args.raw_output, base.path()) {
@@ -169,26 +115,103 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
-        let verdict = if solved { "solved" } else { "NOT solved" };
-        println!(
-            "{}: {} by {} (seed {}) in {:.3} s: {} iterations, {} nodes, {} edges, {} components, {} collision checks",
-            report.scene, verdict, name, args.seed, time_s, stats.iterations, stats.nodes, stats.edges,
-            stats.components, stats.collision_checks
-        );
-        if let (Some(len), Some(n)) = (report.path_length, report.waypoints) {
-            println!("path: {n} waypoints, length {len:.3} m (translation + radius × angle)");
-        }
-        if let Some(out) = &args.output {
-            if solved {
-                println!("path written to {}", out.display());
-            }
-        }
+        print_report(&report, &args);
     }
     Ok(if solved {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(2)
     })
+}
+
+fn check(args: &Args) -> anyhow::Result<()> {
+    // A limit past a year is a mistake, and past 10^19 s cannot be a Duration.
+    if !(args.time_limit.is_finite() && args.time_limit > 0.0 && args.time_limit <= 3.2e7) {
+        anyhow::bail!("--time-limit must be a positive number of seconds, at most 3.2e7 (a year)");
+    }
+    // Shortcuts run after the time limit; each costs up to an edge check.
+    if args.shortcut > 100_000 {
+        anyhow::bail!("--shortcut must be at most 100000 attempts");
+    }
+    Ok(())
+}
+
+/// The planner asked for, with the scene's settings less what the options
+/// override, and its name in the report.
+fn planner_for(
+    args: &Args,
+    scene: &Arc<Scene>,
+) -> anyhow::Result<(Box<dyn Planner>, &'static str)> {
+    let mut settings = PlannerSettings::for_scene(scene);
+    settings.seed = args.seed;
+    settings.shortcut_iterations = args.shortcut;
+    if let Some(r) = args.resolution {
+        settings.resolution = r;
+    }
+    if args.range.is_some() {
+        settings.range = args.range;
+    }
+    Ok(match args.planner {
+        PlannerKind::Rrt => (
+            Box::new(Rrt::new(Problem::of(scene), &scene.world, settings)?),
+            "rrt",
+        ),
+        PlannerKind::Birrt => (
+            Box::new(BiRrt::new(Problem::of(scene), &scene.world, settings)?),
+            "birrt",
+        ),
+    })
+}
+
+/// Runs the planner within the limits, with a progress line on stderr
+/// unless `--json`; whether it solved, and the time it took (s).
+fn grow(planner: &mut dyn Planner, args: &Args) -> (bool, f64) {
+    let started = Instant::now();
+    let limits = Limits {
+        time: Some(Duration::from_secs_f64(args.time_limit)),
+        iterations: args.max_iterations,
+    };
+    let quiet = args.json;
+    let solved = planner::run(planner, limits, Duration::from_millis(200), |b, t| {
+        if !quiet {
+            let s = b.stats();
+            eprint!(
+                "\r{:>8.1} s  {:>9} iterations  {:>8} nodes  {:>9} edges  {:>6} components",
+                t.as_secs_f64(),
+                s.iterations,
+                s.nodes,
+                s.edges,
+                s.components
+            );
+            let _ = std::io::stderr().flush();
+        }
+    });
+    let time_s = started.elapsed().as_secs_f64();
+    if !quiet {
+        eprintln!();
+    }
+    (solved, time_s)
+}
+
+fn print_report(report: &Report, args: &Args) {
+    let verdict = if report.solved {
+        "solved"
+    } else {
+        "NOT solved"
+    };
+    println!(
+        "{}: {} by {} (seed {}) in {:.3} s: {} iterations, {} nodes, {} edges, {} components, {} collision checks",
+        report.scene, verdict, report.planner, report.seed, report.time_s, report.iterations,
+        report.nodes, report.edges, report.components, report.collision_checks
+    );
+    if let (Some(len), Some(n)) = (report.path_length, report.waypoints) {
+        println!("path: {n} waypoints, length {len:.3} m (translation + radius × angle)");
+    }
+    if let Some(out) = &args.output {
+        if report.solved {
+            println!("path written to {}", out.display());
+        }
+    }
 }
 
 fn write_poses(out: &std::path::Path, poses: &[Pose]) -> anyhow::Result<()> {

@@ -14,16 +14,16 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use hrrtc_arm::net::{self, NetArm, NetConfig};
+use hrrtc_arm::net::{self, NetArm, NetConfig, NetReport};
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
-use hrrtc_core::contact::EllipseParams;
+use hrrtc_core::contact::{EllipseParams, InteractiveSettings};
 use hrrtc_core::contact::{ShooterKind, ShooterParams};
 use hrrtc_core::contact::{SourceCounter, SourceCounters};
 use hrrtc_core::scene::Scene;
 use hrrtc_link::convert::wide;
 use hrrtc_proto::{Command, Link, Shooter, SourceCounts};
-use hrrtcd::{Daemon, DaemonConfig, Endpoints, PlannerParams};
+use hrrtcd::{Daemon, DaemonConfig, DaemonHandle, Endpoints, PlannerParams, Summary};
 
 use super::lockstep::{cpu_seconds, Operator, PlannerKind, RunResult};
 use super::scenarios::Row;
@@ -79,8 +79,39 @@ pub fn run(
     let PlannerKind::Interactive(settings) = &row.planner else {
         unreachable!("checked by unsupported")
     };
+    let daemon = Daemon::start(DaemonConfig {
+        endpoints: Endpoints::loopback_any_port(),
+        scene: Some(scene_file.to_path_buf()),
+        start: false,
+        params: planner_params(settings, seed),
+        ..DaemonConfig::default()
+    })
+    .context("starting the daemon")?;
+    let endpoints = daemon.endpoints().clone();
+    let client = format!("hrrtc bench {}", env!("CARGO_PKG_VERSION"));
+    net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
+    let link = connect_arm(row, scene, world, seed, &endpoints)?;
+    let (daemon, link) = wait_for_link(daemon, link)?;
+
+    let cpu = cpu_seconds("/proc/self/stat");
+    net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
+        .context("starting the planner")?;
+    let started = Instant::now();
+    let (daemon, link) = plan(daemon, link, started, cap)?;
+    let report = link.stop();
+    let cpu_s = match (cpu, cpu_seconds("/proc/self/stat")) {
+        (Some(a), Some(b)) => b - a,
+        _ => started.elapsed().as_secs_f64(),
+    };
+    let summary = daemon.join().context("stopping the daemon")?;
+    Ok(run_result(&summary, &report, cap, cpu_s))
+}
+
+/// The daemon's settings for the row's interactive planner: the daemon
+/// takes α, the shooter and the ellipse's gain and area limits.
+fn planner_params(settings: &InteractiveSettings, seed: u64) -> PlannerParams {
     let e = &settings.ellipse;
-    let params = PlannerParams {
+    PlannerParams {
         alpha: settings.alpha,
         shooter: match settings.shooter {
             ShooterKind::Hrrtc => Shooter::Hrrtc,
@@ -92,34 +123,36 @@ pub fn run(
         ellipse_min_area: wide(e.min_area),
         ellipse_max_area: wide(e.max_area),
         seed,
-    };
-    let daemon = Daemon::start(DaemonConfig {
-        endpoints: Endpoints::loopback_any_port(),
-        scene: Some(scene_file.to_path_buf()),
-        start: false,
-        params,
-        ..DaemonConfig::default()
-    })
-    .context("starting the daemon")?;
-    let endpoints = daemon.endpoints().clone();
-    let client = format!("hrrtc bench {}", env!("CARGO_PKG_VERSION"));
-    net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
+    }
+}
 
+/// The virtual arm with the lockstep runs' operator, sending to the daemon.
+fn connect_arm(
+    row: &Row,
+    scene: &Arc<Scene>,
+    world: &Arc<ArmWorld>,
+    seed: u64,
+    endpoints: &Endpoints,
+) -> anyhow::Result<NetArm> {
     let mut arm_params = ArmParams::for_scene(scene);
     arm_params.feedback = row.operator.feedback();
     let arm = VirtualArm::new(world.clone(), arm_params, scene.start)?;
-    // The lockstep runs' operator.
     let operator = row
         .operator
         .make(scene, seed)
         .ok_or_else(|| anyhow::anyhow!("a real-time run needs an operator"))?;
-    let link = NetArm::spawn(
+    NetArm::spawn(
         arm,
         operator,
         ServoConfig::default(),
         NetConfig::for_endpoints(&endpoints.device, &endpoints.publish),
     )
-    .context("connecting the arm")?;
+    .context("connecting the arm")
+}
+
+/// Waits for the daemon to hear the arm; past [`LINK_WAIT`] both are
+/// stopped and the run is an error.
+fn wait_for_link(daemon: DaemonHandle, link: NetArm) -> anyhow::Result<(DaemonHandle, NetArm)> {
     let waited = Instant::now();
     while daemon.status().link != Link::Up {
         if waited.elapsed() > LINK_WAIT {
@@ -129,18 +162,23 @@ pub fn run(
         }
         std::thread::sleep(POLL);
     }
+    Ok((daemon, link))
+}
 
-    let cpu = cpu_seconds("/proc/self/stat");
-    net::request(&endpoints.control, Command::Start, CONTROL_TIMEOUT)
-        .context("starting the planner")?;
-    let started = Instant::now();
+/// Lets the planner run until solved or `cap` seconds after `started`. A
+/// run whose arm went quiet is an error, not an unsolved run.
+fn plan(
+    daemon: DaemonHandle,
+    link: NetArm,
+    started: Instant,
+    cap: f64,
+) -> anyhow::Result<(DaemonHandle, NetArm)> {
     let mut heard = Instant::now();
     loop {
         let status = daemon.status();
         if status.solved || started.elapsed().as_secs_f64() >= cap {
-            break;
+            return Ok((daemon, link));
         }
-        // A run whose arm went quiet is an error, not an unsolved run.
         if status.link == Link::Up {
             heard = Instant::now();
         } else if heard.elapsed() > LINK_WAIT {
@@ -150,12 +188,10 @@ pub fn run(
         }
         std::thread::sleep(POLL);
     }
-    let report = link.stop();
-    let cpu_s = match (cpu, cpu_seconds("/proc/self/stat")) {
-        (Some(a), Some(b)) => b - a,
-        _ => started.elapsed().as_secs_f64(),
-    };
-    let summary = daemon.join().context("stopping the daemon")?;
+}
+
+/// The run's figures in the lockstep runs' terms.
+fn run_result(summary: &Summary, report: &NetReport, cap: f64, cpu_s: f64) -> RunResult {
     let s = &summary.status;
     let solved = s.solved && summary.solution_time_s.is_some_and(|t| t <= cap);
     let stats = &report.servo.arm.stats;
@@ -164,7 +200,7 @@ pub fn run(
         accepted: c.accepted,
         rejected: c.rejected,
     };
-    Ok(RunResult {
+    RunResult {
         solved,
         time_s: if solved {
             summary.solution_time_s.unwrap_or(cap)
@@ -192,5 +228,5 @@ pub fn run(
             .map(|t| t.iter().map(|(k, v)| (k.to_string(), *v)).collect())
             .unwrap_or_default(),
         ..RunResult::default()
-    })
+    }
 }

@@ -103,53 +103,109 @@ pub fn table(title: &str, rows: &[Row], summaries: &[Summary], cap: f64) -> Stri
     s
 }
 
+/// The columns of the runs' CSV, in order: one line per run.
+const RUN_COLUMNS: [&str; 29] = [
+    "scenario",
+    "scene",
+    "alpha",
+    "seed",
+    "solved",
+    "time_s",
+    "cpu_s",
+    "iterations",
+    "nodes",
+    "edges",
+    "collision_checks",
+    "random_drawn",
+    "random_accepted",
+    "operator_drawn",
+    "operator_accepted",
+    "operator_unchanged",
+    "contact_drawn",
+    "contact_accepted",
+    "contact_fraction",
+    "route_done",
+    "path_waypoints",
+    "path_random",
+    "path_operator",
+    "path_contact",
+    "route_reached",
+    "trajectory_valid_s",
+    "trajectory_broken",
+    "passages_passed",
+    "passages",
+];
+
+/// One line per run, in [`RUN_COLUMNS`].
+///
+/// The file format predates the csv crate and is kept byte for byte: the
+/// label is always quoted (`hrrtc compare` and readers of docs/results
+/// find a row by its quoted label), no other field is (numbers, booleans
+/// and scene names need no quotes), and the numbers keep their decimals.
 pub fn csv(rows: &[Row], results: &[Vec<(u64, RunResult)>]) -> String {
-    let mut s = String::from(
-        "scenario,scene,alpha,seed,solved,time_s,cpu_s,iterations,nodes,edges,collision_checks,\
-         random_drawn,random_accepted,operator_drawn,operator_accepted,operator_unchanged,\
-         contact_drawn,contact_accepted,contact_fraction,route_done,\
-         path_waypoints,path_random,path_operator,path_contact,\
-         route_reached,trajectory_valid_s,trajectory_broken,passages_passed,passages\n",
-    );
+    let mut out = csv::WriterBuilder::new()
+        .quote_style(csv::QuoteStyle::Never)
+        .from_writer(Vec::new());
+    // Writing to memory cannot fail.
+    out.write_record(RUN_COLUMNS).expect("CSV in memory");
     for (r, runs) in rows.iter().zip(results) {
+        let label = quoted(&r.label);
         for (seed, x) in runs {
-            let c = &x.counters;
-            let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
-            let _ = writeln!(
-                s,
-                "\"{}\",{},{},{seed},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{:.3},{},{},{}",
-                r.label,
-                r.scene,
-                r.alpha,
-                x.solved,
-                x.time_s,
-                x.cpu_s,
-                x.iterations,
-                x.nodes,
-                x.edges,
-                x.collision_checks,
-                c.random.drawn,
-                c.random.accepted,
-                c.operator.drawn,
-                c.operator.accepted,
-                c.operator_unchanged,
-                c.contact.drawn,
-                c.contact.accepted,
-                x.contact_fraction,
-                x.route_done,
-                x.path_sources.values().sum::<usize>(),
-                source("random"),
-                source("operator"),
-                source("contact"),
-                x.route_reached,
-                x.trajectory_valid_s,
-                x.trajectory_broken,
-                x.passages_passed,
-                x.passages,
-            );
+            out.write_record(run_fields(&label, r, *seed, x))
+                .expect("CSV in memory");
         }
     }
-    s
+    let bytes = out.into_inner().expect("CSV in memory");
+    String::from_utf8(bytes).expect("the fields are UTF-8")
+}
+
+/// `field` as one quoted CSV field, its own quotes doubled: the label's
+/// quoting, which the line's writer (quoting nothing) passes through.
+fn quoted(field: &str) -> String {
+    let mut w = csv::WriterBuilder::new()
+        .quote_style(csv::QuoteStyle::Always)
+        .from_writer(Vec::new());
+    w.write_record([field]).expect("CSV in memory");
+    let line = String::from_utf8(w.into_inner().expect("CSV in memory")).expect("UTF-8");
+    // Without the record's terminator.
+    line.strip_suffix('\n').unwrap_or(&line).to_string()
+}
+
+/// A run's fields in [`RUN_COLUMNS`], formatted as the file has them.
+fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 29] {
+    let c = &x.counters;
+    let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
+    [
+        label.to_string(),
+        r.scene.to_string(),
+        r.alpha.to_string(),
+        seed.to_string(),
+        x.solved.to_string(),
+        format!("{:.3}", x.time_s),
+        format!("{:.3}", x.cpu_s),
+        x.iterations.to_string(),
+        x.nodes.to_string(),
+        x.edges.to_string(),
+        x.collision_checks.to_string(),
+        c.random.drawn.to_string(),
+        c.random.accepted.to_string(),
+        c.operator.drawn.to_string(),
+        c.operator.accepted.to_string(),
+        c.operator_unchanged.to_string(),
+        c.contact.drawn.to_string(),
+        c.contact.accepted.to_string(),
+        format!("{:.4}", x.contact_fraction),
+        x.route_done.to_string(),
+        x.path_sources.values().sum::<usize>().to_string(),
+        source("random").to_string(),
+        source("operator").to_string(),
+        source("contact").to_string(),
+        format!("{:.3}", x.route_reached),
+        format!("{:.3}", x.trajectory_valid_s),
+        x.trajectory_broken.to_string(),
+        x.passages_passed.to_string(),
+        x.passages.to_string(),
+    ]
 }
 
 /// OMPL's benchmark log: one "planner" per row, one run line per seed.

@@ -90,113 +90,37 @@ impl Proxy {
         contacts: &[ShellContact],
         params: &ContactParams,
     ) -> ContactLoad {
-        let centre = self.pose.translation.vector;
-        let v0 = Vector6::new(
+        let v0 = self.twist();
+        let mut system = Implicit::of_coupling(coupling);
+        let points = system.add_contacts(self.pose.translation.vector, &v0, contacts, params);
+        let f = &system.force;
+        let load = ContactLoad {
+            wrench: Wrench {
+                force: Vector3::new(f[0], f[1], f[2]) - coupling.wrench.force,
+                torque: Vector3::new(f[3], f[4], f[5]) - coupling.wrench.torque,
+            },
+            points,
+        };
+        let dv = system.solve(self.mass, self.inertia, dt, coupling, &v0);
+        self.integrate(v0 + dv, dt);
+        load
+    }
+
+    /// The velocity as one 6-vector: linear, then angular.
+    fn twist(&self) -> Vector6<Real> {
+        Vector6::new(
             self.velocity.x,
             self.velocity.y,
             self.velocity.z,
             self.angular_velocity.x,
             self.angular_velocity.y,
             self.angular_velocity.z,
-        );
-        let mut force = Vector6::zeros();
-        let mut k_mat = Matrix6::zeros();
-        let mut d_mat = Matrix6::zeros();
-        for i in 0..3 {
-            force[i] = coupling.wrench.force[i];
-            force[i + 3] = coupling.wrench.torque[i];
-            k_mat[(i, i)] = coupling.k;
-            k_mat[(i + 3, i + 3)] = coupling.k_rot;
-            d_mat[(i, i)] = coupling.b;
-            d_mat[(i + 3, i + 3)] = coupling.b_rot;
-        }
+        )
+    }
 
-        let penetrating = contacts.iter().filter(|c| c.depth > 0.0).count();
-        // Per-point gains, averaged beyond the reference count.
-        let share = 1.0 / (params.reference_points as Real).max(penetrating as Real);
-        let (k, b) = (params.stiffness * share, params.damping * share);
-        let mut load = ContactLoad::default();
-        // Every active point has the same gains, so Σ JᵢᵀJᵢ is summed once
-        // (as plain arrays: this loop runs over hundreds of points a tick).
-        let mut jtj: [[Real; 6]; 6] = [[0.0; 6]; 6];
-        let mut friction_d: [[Real; 6]; 6] = [[0.0; 6]; 6];
-        let (w0, lin0) = (
-            Vector3::new(v0[3], v0[4], v0[5]),
-            Vector3::new(v0[0], v0[1], v0[2]),
-        );
-        for c in contacts.iter().filter(|c| c.depth > 0.0) {
-            let n = c.normal.into_inner();
-            let r = c.point.coords - centre;
-            let rn = r.cross(&n);
-            let j = [n.x, n.y, n.z, rn.x, rn.y, rn.z];
-            let normal_speed: Real = (0..6).map(|a| j[a] * v0[a]).sum();
-            // A contact pushes, never pulls: no force (and no stiffness) once
-            // the damper would make it sticky.
-            let magnitude = k * c.depth - b * normal_speed;
-            if magnitude <= 0.0 {
-                continue;
-            }
-            for a in 0..6 {
-                force[a] += j[a] * magnitude;
-                for (bb, slot) in jtj[a].iter_mut().enumerate() {
-                    *slot += j[a] * j[bb];
-                }
-            }
-            if params.friction > 0.0 {
-                let v_point = lin0 + w0.cross(&r);
-                let v_t = v_point - n * n.dot(&v_point);
-                let speed = v_t.norm();
-                let c_t = params.friction * magnitude / speed.max(params.stick_speed);
-                let t1 = if speed > 1.0e-9 {
-                    v_t / speed
-                } else {
-                    n.cross(&Vector3::x())
-                        .try_normalize(1.0e-6)
-                        .unwrap_or_else(|| n.cross(&Vector3::y()).normalize())
-                };
-                for t in [t1, n.cross(&t1)] {
-                    let rt = r.cross(&t);
-                    let jt = [t.x, t.y, t.z, rt.x, rt.y, rt.z];
-                    let slide: Real = (0..6).map(|a| jt[a] * v0[a]).sum();
-                    for a in 0..6 {
-                        force[a] -= c_t * slide * jt[a];
-                        for (bb, slot) in friction_d[a].iter_mut().enumerate() {
-                            *slot += c_t * jt[a] * jt[bb];
-                        }
-                    }
-                }
-            }
-            load.points += 1;
-        }
-        let jtj = Matrix6::from_fn(|a, bb| jtj[a][bb]);
-        k_mat += jtj * k;
-        d_mat += jtj * b + Matrix6::from_fn(|a, bb| friction_d[a][bb]);
-        load.wrench = Wrench {
-            force: Vector3::new(force[0], force[1], force[2]) - coupling.wrench.force,
-            torque: Vector3::new(force[3], force[4], force[5]) - coupling.wrench.torque,
-        };
-
-        let mut m = Matrix6::zeros();
-        for i in 0..3 {
-            m[(i, i)] = self.mass;
-            m[(i + 3, i + 3)] = self.inertia;
-        }
-        let a = m + d_mat * dt + k_mat * (dt * dt);
-        let hv = &coupling.handle_velocity;
-        let hw = &coupling.handle_angular_velocity;
-        let ahead = Vector6::new(
-            coupling.k * hv.x,
-            coupling.k * hv.y,
-            coupling.k * hv.z,
-            coupling.k_rot * hw.x,
-            coupling.k_rot * hw.y,
-            coupling.k_rot * hw.z,
-        );
-        let rhs = (force + (ahead - k_mat * v0) * dt) * dt;
-        // A is symmetric positive definite (M > 0, K, D ≥ 0); Cholesky only
-        // fails on NaN input, and then the proxy simply stops.
-        let dv = a.cholesky().map(|c| c.solve(&rhs)).unwrap_or_else(|| -v0);
-        let v = v0 + dv;
+    /// Takes the new velocity `v` (within the speed limits) and moves by it
+    /// for `dt`.
+    fn integrate(&mut self, v: Vector6<Real>, dt: Real) {
         let mut lin = Vector3::new(v[0], v[1], v[2]);
         let mut ang = Vector3::new(v[3], v[4], v[5]);
         // The speed limit bounds how far a shell point moves in one tick.
@@ -208,7 +132,6 @@ impl Proxy {
         self.pose.rotation = UnitQuaternion::new_normalize(
             (UnitQuaternion::from_scaled_axis(ang * dt) * self.pose.rotation).into_inner(),
         );
-        load
     }
 
     /// Kinetic energy (J).
@@ -225,6 +148,154 @@ impl Proxy {
         if into < 0.0 {
             self.velocity -= normal * into;
         }
+    }
+}
+
+/// The linearly implicit step's terms: the wrench F on the proxy and the
+/// stiffness K and damping D of everything pulling on it (the coupling,
+/// then the contacts), in twist order (linear, then angular).
+struct Implicit {
+    force: Vector6<Real>,
+    k: Matrix6<Real>,
+    d: Matrix6<Real>,
+}
+
+impl Implicit {
+    /// The coupling alone: its wrench, and its gains on the diagonal.
+    fn of_coupling(coupling: &CouplingLoad) -> Implicit {
+        let mut force = Vector6::zeros();
+        let mut k = Matrix6::zeros();
+        let mut d = Matrix6::zeros();
+        for i in 0..3 {
+            force[i] = coupling.wrench.force[i];
+            force[i + 3] = coupling.wrench.torque[i];
+            k[(i, i)] = coupling.k;
+            k[(i + 3, i + 3)] = coupling.k_rot;
+            d[(i, i)] = coupling.b;
+            d[(i + 3, i + 3)] = coupling.b_rot;
+        }
+        Implicit { force, k, d }
+    }
+
+    /// Adds the spring-damper push and the friction of every penetrating
+    /// shell point, for a proxy centred at `centre` moving at `v0`; returns
+    /// how many points pushed.
+    fn add_contacts(
+        &mut self,
+        centre: Vector3<Real>,
+        v0: &Vector6<Real>,
+        contacts: &[ShellContact],
+        params: &ContactParams,
+    ) -> usize {
+        let penetrating = contacts.iter().filter(|c| c.depth > 0.0).count();
+        // Per-point gains, averaged beyond the reference count.
+        let share = 1.0 / (params.reference_points as Real).max(penetrating as Real);
+        let (k, b) = (params.stiffness * share, params.damping * share);
+        let mut points = 0;
+        // Every active point has the same gains, so Σ JᵢᵀJᵢ is summed once
+        // (as plain arrays: this loop runs over hundreds of points a tick).
+        let mut jtj: [[Real; 6]; 6] = [[0.0; 6]; 6];
+        let mut friction_d: [[Real; 6]; 6] = [[0.0; 6]; 6];
+        for c in contacts.iter().filter(|c| c.depth > 0.0) {
+            let n = c.normal.into_inner();
+            let r = c.point.coords - centre;
+            let rn = r.cross(&n);
+            let j = [n.x, n.y, n.z, rn.x, rn.y, rn.z];
+            let normal_speed: Real = (0..6).map(|a| j[a] * v0[a]).sum();
+            // A contact pushes, never pulls: no force (and no stiffness) once
+            // the damper would make it sticky.
+            let magnitude = k * c.depth - b * normal_speed;
+            if magnitude <= 0.0 {
+                continue;
+            }
+            for a in 0..6 {
+                self.force[a] += j[a] * magnitude;
+                for (bb, slot) in jtj[a].iter_mut().enumerate() {
+                    *slot += j[a] * j[bb];
+                }
+            }
+            if params.friction > 0.0 {
+                self.add_friction(&n, &r, v0, params, magnitude, &mut friction_d);
+            }
+            points += 1;
+        }
+        let jtj = Matrix6::from_fn(|a, bb| jtj[a][bb]);
+        self.k += jtj * k;
+        self.d += jtj * b + Matrix6::from_fn(|a, bb| friction_d[a][bb]);
+        points
+    }
+
+    /// Coulomb friction of a point pushing with `magnitude` along `n` at
+    /// `r` from the centre: a damper of μ·f_n / max(|v_t|, v_s) on the two
+    /// tangent directions, the first along the sliding velocity.
+    fn add_friction(
+        &mut self,
+        n: &Vector3<Real>,
+        r: &Vector3<Real>,
+        v0: &Vector6<Real>,
+        params: &ContactParams,
+        magnitude: Real,
+        friction_d: &mut [[Real; 6]; 6],
+    ) {
+        let (w0, lin0) = (
+            Vector3::new(v0[3], v0[4], v0[5]),
+            Vector3::new(v0[0], v0[1], v0[2]),
+        );
+        let v_point = lin0 + w0.cross(r);
+        let v_t = v_point - n * n.dot(&v_point);
+        let speed = v_t.norm();
+        let c_t = params.friction * magnitude / speed.max(params.stick_speed);
+        let t1 = if speed > 1.0e-9 {
+            v_t / speed
+        } else {
+            n.cross(&Vector3::x())
+                .try_normalize(1.0e-6)
+                .unwrap_or_else(|| n.cross(&Vector3::y()).normalize())
+        };
+        for t in [t1, n.cross(&t1)] {
+            let rt = r.cross(&t);
+            let jt = [t.x, t.y, t.z, rt.x, rt.y, rt.z];
+            let slide: Real = (0..6).map(|a| jt[a] * v0[a]).sum();
+            for a in 0..6 {
+                self.force[a] -= c_t * slide * jt[a];
+                for (bb, slot) in friction_d[a].iter_mut().enumerate() {
+                    *slot += c_t * jt[a] * jt[bb];
+                }
+            }
+        }
+    }
+
+    /// Δv of the step: (M + T·D + T²·K)·Δv = T·(F + T·(K_c·v_h − K·v)),
+    /// with K_c·v_h the coupling's gains on the handle's velocity (the
+    /// spring's far end moves with the handle).
+    fn solve(
+        &self,
+        mass: Real,
+        inertia: Real,
+        dt: Real,
+        coupling: &CouplingLoad,
+        v0: &Vector6<Real>,
+    ) -> Vector6<Real> {
+        let mut m = Matrix6::zeros();
+        for i in 0..3 {
+            m[(i, i)] = mass;
+            m[(i + 3, i + 3)] = inertia;
+        }
+        let a = m + self.d * dt + self.k * (dt * dt);
+        let hv = &coupling.handle_velocity;
+        let hw = &coupling.handle_angular_velocity;
+        let ahead = Vector6::new(
+            coupling.k * hv.x,
+            coupling.k * hv.y,
+            coupling.k * hv.z,
+            coupling.k_rot * hw.x,
+            coupling.k_rot * hw.y,
+            coupling.k_rot * hw.z,
+        );
+        let rhs = (self.force + (ahead - self.k * v0) * dt) * dt;
+        // A is symmetric positive definite (M > 0, K, D ≥ 0); Cholesky only
+        // fails on NaN input, and then the proxy simply stops.
+        a.cholesky().map(|c| c.solve(&rhs)).unwrap_or_else(|| -v0)
     }
 }
 

@@ -220,8 +220,34 @@ const LOOK_AHEAD: Real = 0.02;
 
 impl Operator for RouteOperator {
     fn act(&mut self, seen: &Observation) -> HandCommand {
-        let p = self.params;
         let felt = self.perception.feel(seen.time, seen.felt_force);
+        self.advance(seen);
+        let (aim, segment, u) = self.intended(self.progress);
+        let next = (segment + 1).min(self.route.len() - 1);
+        let (aim, mut target) = self.hand_target(seen, aim, (segment, next, u));
+        self.retry_if_stuck(seen, &felt, segment, next);
+        if seen.time < self.retry_until {
+            target.translation.vector += self.retry_offset;
+        }
+        self.feel_touch(seen, &felt);
+        self.lean(seen, &aim, &mut target);
+        HandCommand::Hold {
+            target,
+            push: Wrench::default(),
+            hand: self.params.human.hand,
+        }
+    }
+
+    fn finished(&self) -> bool {
+        self.done
+    }
+}
+
+impl RouteOperator {
+    /// Moves the aim on along the route while the part keeps up with it
+    /// (within `lead`), and notes the end once the part is there.
+    fn advance(&mut self, seen: &Observation) {
+        let p = self.params;
         let (aim, _, _) = self.intended(self.progress);
         let gap = (seen.proxy.translation.vector - aim.translation.vector).norm();
         if gap <= p.lead && self.progress < self.length() {
@@ -231,8 +257,19 @@ impl Operator for RouteOperator {
         if self.reached_end(&seen.proxy) {
             self.done = true;
         }
-        let (aim, segment, u) = self.intended(self.progress);
-        let next = (segment + 1).min(self.route.len() - 1);
+    }
+
+    /// Where the hand goes for the pose in mind `aim` (on segment
+    /// `segment` toward `next`, `u` along it): misjudged in position and
+    /// orientation, drifting, trembling, and at the end of the route
+    /// corrected by the error seen. Returns the aim with that correction,
+    /// and the target in the device frame.
+    fn hand_target(
+        &mut self,
+        seen: &Observation,
+        aim: Config,
+        (segment, next, u): (usize, usize, Real),
+    ) -> (Config, Isometry3<Real>) {
         let misplaced = self.misplaced[segment].lerp(&self.misplaced[next], u);
         let drift = self.drift.step(seen.dt, &mut self.rng);
         self.turn.step(seen.dt, &mut self.rng);
@@ -248,31 +285,45 @@ impl Operator for RouteOperator {
             .map
             .to_device(&Config::from_parts(aim.translation, rotation));
         target.translation.vector += misplaced + drift + self.tremor.offset(seen.time);
+        (aim, target)
+    }
 
-        // Stuck: back off along the felt force and sideways, look again at
-        // where this part of the route goes (the misjudgment of its poses
-        // halves: a person corrects an aim they see failing), then try again.
-        if !self.done && seen.time - self.last_progress > p.patience && seen.time > self.retry_until
-        {
-            let side = self.rng.unit_quaternion() * Vector3::x();
-            let back = felt.try_normalize(1.0e-6).unwrap_or(Vector3::zeros());
-            self.retry_offset = back * 0.004 + side * 0.003;
-            self.retry_until = seen.time + 0.6;
-            self.last_progress = seen.time;
-            for k in [segment, next] {
-                self.misplaced[k] *= 0.5;
-                self.misjudged[k] = UnitQuaternion::identity()
-                    .try_slerp(&self.misjudged[k], 0.5, 1.0e-6)
-                    .unwrap_or_else(UnitQuaternion::identity);
-            }
+    /// Stuck: back off along the felt force and sideways, look again at
+    /// where this part of the route goes (the misjudgment of its poses
+    /// halves: a person corrects an aim they see failing), then try again.
+    fn retry_if_stuck(
+        &mut self,
+        seen: &Observation,
+        felt: &Vector3<Real>,
+        segment: usize,
+        next: usize,
+    ) {
+        let stuck = !self.done
+            && seen.time - self.last_progress > self.params.patience
+            && seen.time > self.retry_until;
+        if !stuck {
+            return;
         }
-        if seen.time < self.retry_until {
-            target.translation.vector += self.retry_offset;
+        let side = self.rng.unit_quaternion() * Vector3::x();
+        let back = felt.try_normalize(1.0e-6).unwrap_or(Vector3::zeros());
+        self.retry_offset = back * 0.004 + side * 0.003;
+        self.retry_until = seen.time + 0.6;
+        self.last_progress = seen.time;
+        for k in [segment, next] {
+            self.misplaced[k] *= 0.5;
+            self.misjudged[k] = UnitQuaternion::identity()
+                .try_slerp(&self.misjudged[k], 0.5, 1.0e-6)
+                .unwrap_or_else(UnitQuaternion::identity);
         }
+    }
 
+    /// Starts, renews or ends the lean on a surface from what is felt and
+    /// seen.
+    fn feel_touch(&mut self, seen: &Observation, felt: &Vector3<Real>) {
+        let p = self.params;
         // A force is taken for a touch at `touch_threshold`, or at a third of
         // it when the part is also seen on a surface.
-        let seen_on = seen.contact_normal.is_some_and(|n| n.dot(&felt) > 0.0);
+        let seen_on = seen.contact_normal.is_some_and(|n| n.dot(felt) > 0.0);
         let threshold = if seen_on {
             p.touch_threshold / 3.0
         } else {
@@ -309,48 +360,46 @@ impl Operator for RouteOperator {
                 // says it is there: the lean goes on but where the surface
                 // was, so the hand stops a push's spring travel past it
                 // instead of chasing it into the void.
-                if let Some(t) = self.touch.as_mut().filter(|t| t.normal.dot(&felt) > 0.0) {
+                if let Some(t) = self.touch.as_mut().filter(|t| t.normal.dot(felt) > 0.0) {
                     t.time = seen.time;
                 }
             }
             _ => {}
         }
+    }
+
+    /// Leaning on a surface (not while retrying): force control along its
+    /// normal, unless the route leads away from it.
+    fn lean(&mut self, seen: &Observation, aim: &Config, target: &mut Isometry3<Real>) {
+        let p = self.params;
         let leaning = self
             .touch
             .filter(|t| seen.time - t.time <= p.touch_memory && seen.time >= self.retry_until);
-        if let Some(Touch {
+        let Some(Touch {
             normal: n, depth, ..
         }) = leaning
-        {
-            let k = p.human.hand.stiffness;
-            // Where the route goes next, in scene axes (= device axes).
-            let ahead = self
-                .intended((self.progress + LOOK_AHEAD).min(self.length()))
-                .0;
-            let heading = (ahead.translation.vector - aim.translation.vector)
-                .try_normalize(1.0e-6)
-                .unwrap_or(Vector3::zeros());
-            if n.dot(&heading) > RELEASE_COSINE {
-                // The route leads away from this surface (out of a slot's
-                // mouth, say): a person stops pushing on what is behind.
-                self.touch = None;
-            } else {
-                // Force control along the normal: the hand's spring supplies
-                // `push_force` into the surface where the hand met it,
-                // whatever the aim's depth.
-                let along = n.dot(&target.translation.vector) - depth;
-                target.translation.vector -= n * (along + p.push_force / k);
-            }
+        else {
+            return;
+        };
+        let k = p.human.hand.stiffness;
+        // Where the route goes next, in scene axes (= device axes).
+        let ahead = self
+            .intended((self.progress + LOOK_AHEAD).min(self.length()))
+            .0;
+        let heading = (ahead.translation.vector - aim.translation.vector)
+            .try_normalize(1.0e-6)
+            .unwrap_or(Vector3::zeros());
+        if n.dot(&heading) > RELEASE_COSINE {
+            // The route leads away from this surface (out of a slot's
+            // mouth, say): a person stops pushing on what is behind.
+            self.touch = None;
+        } else {
+            // Force control along the normal: the hand's spring supplies
+            // `push_force` into the surface where the hand met it,
+            // whatever the aim's depth.
+            let along = n.dot(&target.translation.vector) - depth;
+            target.translation.vector -= n * (along + p.push_force / k);
         }
-        HandCommand::Hold {
-            target,
-            push: Wrench::default(),
-            hand: p.human.hand,
-        }
-    }
-
-    fn finished(&self) -> bool {
-        self.done
     }
 }
 

@@ -4,6 +4,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use hrrtc_link::socket::{self, Guarded};
@@ -43,7 +44,14 @@ pub(super) struct FeedbackReader {
 }
 
 impl FeedbackReader {
-    pub(super) fn run(self) {
+    /// Starts the feedback thread.
+    pub(super) fn spawn(self) -> std::io::Result<JoinHandle<()>> {
+        std::thread::Builder::new()
+            .name("hrrtc-arm-feedback".into())
+            .spawn(move || self.run())
+    }
+
+    fn run(self) {
         let mut log = DropLog::new("feedback");
         let mut guiding = false;
         let mut last: Option<Instant> = None;

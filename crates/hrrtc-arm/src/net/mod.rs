@@ -162,60 +162,44 @@ impl NetArm {
 
         let sent = Arc::new(SentStates::default());
         let publisher = {
-            let (counters, stop, sent_states) = (counters.clone(), stop.clone(), sent.clone());
-            std::thread::Builder::new()
-                .name("hrrtc-arm-publish".into())
-                .spawn(move || run_publisher(publish, rx, counters, stop, sent_states))?
+            let (counters, stop, sent) = (counters.clone(), stop.clone(), sent.clone());
+            spawn_publisher(move || run_publisher(publish, rx, counters, stop, sent))?
         };
         let origin = Instant::now();
         let sink = NetSink::new(tx, origin, counters.clone());
-        let servo_loop = match ServoLoop::spawn(arm, operator, Box::new(sink), servo) {
-            Ok(s) => s,
-            Err(e) => {
-                stop.store(true, Ordering::Relaxed);
-                let _ = publisher.join();
-                return Err(e.into());
-            }
-        };
-        let reader = FeedbackReader {
-            socket: feedback,
-            sent,
-            guidance: servo_loop.guidance(),
-            counters: counters.clone(),
-            view: view.clone(),
-            stop: stop.clone(),
-            timeout: net.feedback_timeout,
-            origin,
-        };
-        let feedback = match std::thread::Builder::new()
-            .name("hrrtc-arm-feedback".into())
-            .spawn(move || reader.run())
-        {
-            Ok(h) => h,
-            Err(e) => {
-                stop.store(true, Ordering::Relaxed);
-                servo_loop.stop();
-                let _ = publisher.join();
-                return Err(e.into());
-            }
-        };
-        tracing::info!(
-            device = %net.device,
-            feedback = %net.feedback,
-            rate_hz,
-            "arm publishing to the daemon"
-        );
-        Ok(NetArm {
-            servo: Some(servo_loop),
+        let mut link = NetArm {
+            servo: None,
             publisher: Some(publisher),
-            feedback: Some(feedback),
+            feedback: None,
             stop,
             counters,
             view,
             config: net,
             rate_hz,
             guards,
-        })
+        };
+        // From here on an error drops `link`, which stops and joins what
+        // has started.
+        let servo_loop = ServoLoop::spawn(arm, operator, Box::new(sink), servo)?;
+        let reader = FeedbackReader {
+            socket: feedback,
+            sent,
+            guidance: servo_loop.guidance(),
+            counters: link.counters.clone(),
+            view: link.view.clone(),
+            stop: link.stop.clone(),
+            timeout: link.config.feedback_timeout,
+            origin,
+        };
+        link.servo = Some(servo_loop);
+        link.feedback = Some(reader.spawn()?);
+        tracing::info!(
+            device = %link.config.device,
+            feedback = %link.config.feedback,
+            rate_hz,
+            "arm publishing to the daemon"
+        );
+        Ok(link)
     }
 
     pub fn config(&self) -> &NetConfig {
@@ -302,6 +286,12 @@ impl Drop for NetArm {
             let _ = t.join();
         }
     }
+}
+
+fn spawn_publisher(run: impl FnOnce() + Send + 'static) -> std::io::Result<JoinHandle<()>> {
+    std::thread::Builder::new()
+        .name("hrrtc-arm-publish".into())
+        .spawn(run)
 }
 
 /// Servo ticks per published state for `rate_hz` (at most the servo rate

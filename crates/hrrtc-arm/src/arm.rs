@@ -12,9 +12,10 @@
 use std::sync::Arc;
 
 use crate::field::distance_field::{
-    reachable_region, DistanceField, FieldError, ShellContacts, BRICK, DEFAULT_CELL,
+    reachable_region, DistanceField, FieldError, BRICK, DEFAULT_CELL,
 };
 use crate::field::point_shell::{PointShell, DEFAULT_SPACING};
+use crate::field::shell_contacts::ShellContacts;
 use hrrtc_core::na::{Point3, Unit, Vector3};
 use hrrtc_core::scene::Scene;
 use hrrtc_core::{Config, Real};
@@ -225,7 +226,7 @@ impl VirtualArm {
         // A 6D mouse has no collision response: the part follows the hand
         // through obstacles, as the paper's mouse did (section IV). Contact
         // is still found, and reported, for what the screen shows.
-        let contacts: &[crate::field::distance_field::ShellContact] = if self.params.feedback {
+        let contacts: &[crate::field::shell_contacts::ShellContact] = if self.params.feedback {
             &self.contacts.contacts
         } else {
             &[]

@@ -14,7 +14,7 @@
 //! directions, it goes into D, so even the stiff sticking regime stays
 //! stable at 1 kHz.
 
-use crate::field::distance_field::ShellContact;
+use crate::field::shell_contacts::ShellContact;
 use hrrtc_core::na::{Matrix6, UnitQuaternion, Vector3, Vector6};
 use hrrtc_core::{Config, Real};
 

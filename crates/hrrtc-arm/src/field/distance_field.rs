@@ -1,9 +1,13 @@
 //! A signed distance field of the static obstacles: the cheap scene query of
-//! 6-DoF haptic rendering and of the planner's operator state.
+//! 6-DoF haptic rendering. This module owns the field's layout, its build
+//! and its lookups; the exact distance it samples is in
+//! [`crate::field::exact_distance`], the part's probe of it in
+//! [`crate::field::shell_contacts`].
 //!
 //! In the spirit of McNeely, Puterbaugh and Troy's voxmap-pointshell
 //! (SIGGRAPH 1999): the scene is sampled once into voxels, and the moving
-//! part is probed by its [`PointShell`], one lookup per shell point. A
+//! part is probed by its
+//! [`PointShell`](crate::field::point_shell::PointShell), one lookup per shell point. A
 //! lookup costs a few tens of nanoseconds whatever the meshes, where parry3d's
 //! exact mesh–mesh `contact` costs about 120 µs on average and milliseconds
 //! in the worst case.
@@ -30,13 +34,13 @@
 //! mesh is given a skin one cell thick on each side so that it has an inside.
 
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
+use rayon::prelude::*;
 
-use crate::field::point_shell::PointShell;
-use crate::field::union_boundary::UnionBoundary;
+use crate::field::exact_distance::Sampler;
 use hrrtc_core::geometry::collision::CollisionWorld;
-use hrrtc_core::na::{Point3, Unit, Vector3};
+use hrrtc_core::na::{Point3, Vector3};
 use hrrtc_core::space::ConfigSpace;
-use hrrtc_core::{Config, Real};
+use hrrtc_core::Real;
 
 /// Cells along a brick's edge.
 pub const BRICK: usize = 8;
@@ -81,100 +85,6 @@ pub struct DistanceField {
     dense: Vec<Real>,
 }
 
-/// One shell point closer to an obstacle than the query's threshold.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShellContact {
-    /// Index of the shell point.
-    pub index: usize,
-    /// The shell point, scene frame.
-    pub point: Point3<Real>,
-    /// Unit normal out of the obstacle (the field's gradient), scene frame.
-    pub normal: Unit<Vector3<Real>>,
-    /// Penetration depth: positive inside the obstacle, negative for a point
-    /// still that far from it.
-    pub depth: Real,
-}
-
-/// The result of probing a field with a point shell at one pose.
-#[derive(Clone, Debug, Default)]
-pub struct ShellContacts {
-    pub contacts: Vec<ShellContact>,
-    /// Index into `contacts` of the deepest one.
-    pub deepest: Option<usize>,
-}
-
-impl ShellContacts {
-    /// Whether any shell point came within the threshold.
-    pub fn any(&self) -> bool {
-        !self.contacts.is_empty()
-    }
-
-    pub fn deepest(&self) -> Option<&ShellContact> {
-        self.deepest.map(|i| &self.contacts[i])
-    }
-
-    /// Whether any shell point is inside an obstacle.
-    pub fn penetrating(&self) -> bool {
-        self.deepest().is_some_and(|c| c.depth > 0.0)
-    }
-
-    /// Recomputes the contacts in place (no allocation once warmed up): this
-    /// is the servo loop's query.
-    pub fn update(
-        &mut self,
-        field: &DistanceField,
-        shell: &PointShell,
-        pose: &Config,
-        threshold: Real,
-    ) {
-        self.contacts.clear();
-        self.deepest = None;
-        // Whole-shell early out: the field is 1-Lipschitz, and the coarse
-        // value is within a brick diagonal of the truth.
-        let centre = Point3::from(pose.translation.vector);
-        if field.distance(&centre) - shell.radius() - field.brick_diagonal() > threshold {
-            return;
-        }
-        let mut best = Real::INFINITY;
-        for (i, local) in shell.points.iter().enumerate() {
-            let p = pose * local;
-            let Some((d, g)) = field.near_distance_and_gradient(&p, threshold) else {
-                continue;
-            };
-            if d >= threshold {
-                continue;
-            }
-            // A zero gradient (the medial axis of a plate, exactly) gives no
-            // direction: fall back to the shell point's own inward normal.
-            let normal =
-                Unit::try_new(g, 1.0e-6).unwrap_or_else(|| -(pose.rotation * shell.normals[i]));
-            if d < best {
-                best = d;
-                self.deepest = Some(self.contacts.len());
-            }
-            self.contacts.push(ShellContact {
-                index: i,
-                point: p,
-                normal,
-                depth: -d,
-            });
-        }
-    }
-}
-
-/// The contacts of `shell` at `pose` against `field`: every shell point whose
-/// signed distance is below `threshold` (metres; use 0 for penetrations only).
-pub fn shell_contacts(
-    field: &DistanceField,
-    shell: &PointShell,
-    pose: &Config,
-    threshold: Real,
-) -> ShellContacts {
-    let mut c = ShellContacts::default();
-    c.update(field, shell, pose, threshold);
-    c
-}
-
 /// The region a part can reach in `space`: the bounds grown by the part's
 /// radius and `margin`.
 pub fn reachable_region(space: &ConfigSpace, margin: Real) -> Aabb {
@@ -199,51 +109,32 @@ impl DistanceField {
         cell: Real,
         band: Real,
     ) -> Result<Self, FieldError> {
-        if !(cell.is_finite() && cell > 0.0 && band.is_finite() && band >= 0.0) {
-            return Err(FieldError::BadSize { cell, band });
-        }
-        let size = region.maxs - region.mins;
-        if !(size.iter().all(|s| s.is_finite() && *s > 0.0)) {
-            return Err(FieldError::BadRegion);
-        }
-        let brick_len = cell * BRICK as Real;
-        let bricks = [0, 1, 2].map(|k| ((size[k] / brick_len).ceil() as usize).max(1));
-        let n_bricks = bricks.iter().product::<usize>();
-        let n_coarse = bricks.iter().map(|b| b + 1).product::<usize>();
-        let fixed = 4 * (n_coarse + n_bricks);
-        if fixed > MAX_BYTES {
-            return Err(FieldError::TooLarge {
-                bytes: fixed,
-                limit: MAX_BYTES,
-            });
-        }
-        let sampler = Sampler::new(world);
-        let origin = region.mins;
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
+        // A pool of its own, so the build takes no more threads than that
+        // whatever else runs; without one, the build runs on this thread.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("hrrtc-field-{i}"))
+            .build()
+            .ok();
+        DistanceField::build_on(world, region, cell, band, pool.as_ref())
+    }
 
-        // Coarse corners, then brick centres to classify the bricks.
-        let corner = |i: usize| {
-            let (x, y, z) = unflatten(i, [bricks[0] + 1, bricks[1] + 1]);
-            origin + Vector3::new(x as Real, y as Real, z as Real) * brick_len
-        };
-        let coarse = parallel_map(n_coarse, threads, |i| sampler.distance(&corner(i)));
-        let half_diagonal = brick_len * (3.0 as Real).sqrt() / 2.0;
-        let kinds = parallel_map(n_bricks, threads, |b| {
-            let (x, y, z) = unflatten(b, [bricks[0], bricks[1]]);
-            let c = origin
-                + Vector3::new(x as Real + 0.5, y as Real + 0.5, z as Real + 0.5) * brick_len;
-            let d = sampler.distance(&c);
-            // 1-Lipschitz: every point of the brick is within half a diagonal.
-            if d - half_diagonal > band {
-                FAR_OUT
-            } else if -d - half_diagonal > band {
-                FAR_IN
-            } else {
-                0
-            }
-        });
-        let near: Vec<usize> = (0..n_bricks).filter(|&b| kinds[b] == 0).collect();
-        let bytes = fixed + 4 * BRICK_VALUES * near.len();
+    /// [`build`](Self::build) on `pool` (on this thread for `None`): the
+    /// same field, bit for bit, whatever the threads.
+    fn build_on(
+        world: &CollisionWorld,
+        region: Aabb,
+        cell: Real,
+        band: Real,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> Result<Self, FieldError> {
+        let grid = Grid::new(region, cell, band)?;
+        let sampler = Sampler::new(world);
+        let coarse = map_indices(pool, grid.n_coarse(), |i| sampler.distance(&grid.corner(i)));
+        let kinds = map_indices(pool, grid.n_bricks(), |b| grid.classify(&sampler, b));
+        let near: Vec<usize> = (0..grid.n_bricks()).filter(|&b| kinds[b] == 0).collect();
+        let bytes = grid.fixed_bytes() + 4 * BRICK_VALUES * near.len();
         if bytes > MAX_BYTES {
             return Err(FieldError::TooLarge {
                 bytes,
@@ -254,26 +145,19 @@ impl DistanceField {
         for (k, &b) in near.iter().enumerate() {
             slots[b] = k as u32;
         }
-        let values = parallel_map(near.len() * BRICK_VALUES, threads, |i| {
-            let b = near[i / BRICK_VALUES];
-            let (bx, by, bz) = unflatten(b, [bricks[0], bricks[1]]);
-            let (x, y, z) = unflatten(i % BRICK_VALUES, [NODES, NODES]);
-            let node = Vector3::new(
-                (bx * BRICK + x) as Real,
-                (by * BRICK + y) as Real,
-                (bz * BRICK + z) as Real,
-            );
-            sampler.distance(&(origin + node * cell))
+        let dense = map_indices(pool, near.len() * BRICK_VALUES, |i| {
+            let node = grid.dense_node(near[i / BRICK_VALUES], i % BRICK_VALUES);
+            sampler.distance(&node)
         });
         Ok(DistanceField {
-            origin,
+            origin: grid.origin,
             cell,
             inv_cell: 1.0 / cell,
             band,
-            bricks,
+            bricks: grid.bricks,
             coarse,
             slots,
-            dense: values,
+            dense,
         })
     }
 
@@ -306,7 +190,7 @@ impl DistanceField {
         4 * (self.coarse.len() + self.slots.len() + self.dense.len())
     }
 
-    fn brick_diagonal(&self) -> Real {
+    pub(super) fn brick_diagonal(&self) -> Real {
         self.cell * BRICK as Real * (3.0 as Real).sqrt()
     }
 
@@ -327,7 +211,7 @@ impl DistanceField {
     /// Like [`distance_and_gradient`](Self::distance_and_gradient) but
     /// `None` when `p` lies in a brick that is far outside every obstacle and
     /// `threshold` is within the band: the servo loop's cheap path.
-    fn near_distance_and_gradient(
+    pub(super) fn near_distance_and_gradient(
         &self,
         p: &Point3<Real>,
         threshold: Real,
@@ -411,119 +295,117 @@ fn unflatten(i: usize, dims: [usize; 2]) -> (usize, usize, usize) {
     )
 }
 
-/// `f(0..n)` computed on `threads` threads in contiguous chunks.
-fn parallel_map<T: Send + Default + Clone>(
-    n: usize,
-    threads: usize,
-    f: impl Fn(usize) -> T + Sync,
-) -> Vec<T> {
-    let mut out = vec![T::default(); n];
-    let chunk = n.div_ceil(threads.max(1)).max(1);
-    std::thread::scope(|s| {
-        for (c, part) in out.chunks_mut(chunk).enumerate() {
-            let f = &f;
-            s.spawn(move || {
-                for (k, slot) in part.iter_mut().enumerate() {
-                    *slot = f(c * chunk + k);
-                }
+/// The bricks a build lays over its region, before any sample.
+struct Grid {
+    origin: Point3<Real>,
+    cell: Real,
+    band: Real,
+    /// Bricks along x, y, z.
+    bricks: [usize; 3],
+}
+
+impl Grid {
+    fn new(region: Aabb, cell: Real, band: Real) -> Result<Grid, FieldError> {
+        if !(cell.is_finite() && cell > 0.0 && band.is_finite() && band >= 0.0) {
+            return Err(FieldError::BadSize { cell, band });
+        }
+        let size = region.maxs - region.mins;
+        if !(size.iter().all(|s| s.is_finite() && *s > 0.0)) {
+            return Err(FieldError::BadRegion);
+        }
+        let brick_len = cell * BRICK as Real;
+        let grid = Grid {
+            origin: region.mins,
+            cell,
+            band,
+            bricks: [0, 1, 2].map(|k| ((size[k] / brick_len).ceil() as usize).max(1)),
+        };
+        let fixed = grid.fixed_bytes();
+        if fixed > MAX_BYTES {
+            return Err(FieldError::TooLarge {
+                bytes: fixed,
+                limit: MAX_BYTES,
             });
         }
-    });
-    out
-}
+        Ok(grid)
+    }
 
-/// Exact signed distances to the union of the obstacles.
-struct Sampler<'a> {
-    world: &'a CollisionWorld,
-    boundary: UnionBoundary,
-}
+    fn brick_len(&self) -> Real {
+        self.cell * BRICK as Real
+    }
 
-impl<'a> Sampler<'a> {
-    fn new(world: &'a CollisionWorld) -> Self {
-        Sampler {
-            world,
-            boundary: UnionBoundary::new(world),
+    fn n_bricks(&self) -> usize {
+        self.bricks.iter().product::<usize>()
+    }
+
+    fn n_coarse(&self) -> usize {
+        self.bricks.iter().map(|b| b + 1).product::<usize>()
+    }
+
+    /// The bytes of the coarse grid and the brick slots.
+    fn fixed_bytes(&self) -> usize {
+        4 * (self.n_coarse() + self.n_bricks())
+    }
+
+    /// Brick corner `i` of the coarse grid, x fastest.
+    fn corner(&self, i: usize) -> Point3<Real> {
+        let (x, y, z) = unflatten(i, [self.bricks[0] + 1, self.bricks[1] + 1]);
+        self.origin + Vector3::new(x as Real, y as Real, z as Real) * self.brick_len()
+    }
+
+    /// Brick `b`'s kind from the distance at its centre: FAR_OUT, FAR_IN,
+    /// or 0 for a brick within the band (kept dense).
+    fn classify(&self, sampler: &Sampler, b: usize) -> u32 {
+        let brick_len = self.brick_len();
+        let half_diagonal = brick_len * (3.0 as Real).sqrt() / 2.0;
+        let (x, y, z) = unflatten(b, [self.bricks[0], self.bricks[1]]);
+        let c = self.origin
+            + Vector3::new(x as Real + 0.5, y as Real + 0.5, z as Real + 0.5) * brick_len;
+        let d = sampler.distance(&c);
+        // 1-Lipschitz: every point of the brick is within half a diagonal.
+        if d - half_diagonal > self.band {
+            FAR_OUT
+        } else if -d - half_diagonal > self.band {
+            FAR_IN
+        } else {
+            0
         }
     }
 
-    fn distance(&self, p: &Point3<Real>) -> Real {
-        let obstacles = &self.world.obstacles;
-        if obstacles.is_empty() {
-            return Real::MAX / 4.0;
-        }
-        // Outside every obstacle the union's distance is the smallest one.
-        // Inside, it is the distance to the union's boundary: the uncovered
-        // parts of the boxes' faces, or the surface of a mesh holding p.
-        let mut outside = Real::INFINITY;
-        let mut inside = false;
-        let mut in_box = None;
-        let mut depth = Real::INFINITY;
-        let mut mesh_surface = Real::INFINITY;
-        for o in obstacles {
-            if let Some(c) = o.solid.shape.as_cuboid() {
-                let l = o.pose.inverse_transform_point(p);
-                let q = l.coords.abs() - c.half_extents;
-                if q.max() > 0.0 {
-                    outside = outside.min(q.map(|v| v.max(0.0)).norm());
-                } else {
-                    inside = true;
-                    // The box's own depth: the deepest fallback, for a point
-                    // whose every box face is covered.
-                    in_box = Some(in_box.map_or(-q.max(), |d: Real| d.max(-q.max())));
-                }
-                continue;
-            }
-            let proj = o.solid.shape.project_point(&o.pose, p, false);
-            let d = (proj.point - p).norm();
-            if o.solid.closed {
-                if o.solid.contains_point(&o.pose, p) {
-                    inside = true;
-                    depth = depth.min(d);
-                } else {
-                    outside = outside.min(d);
-                    // A mesh covers box faces point by point only, so the
-                    // edge of its footprint on a face is found nowhere else:
-                    // its surface bounds the depth (from below the truth,
-                    // where that surface lies inside a box).
-                    mesh_surface = mesh_surface.min(d);
-                }
-            } else if d < SKIN {
-                inside = true;
-                depth = depth.min(SKIN - d);
-            } else {
-                outside = outside.min(d - SKIN);
-            }
-        }
-        if !inside {
-            return outside;
-        }
-        if let Some(fallback) = in_box {
-            depth = self
-                .boundary
-                .distance(self.world, p, depth.min(mesh_surface));
-            if !depth.is_finite() {
-                depth = fallback;
-            }
-        }
-        -depth
+    /// Node `k` (of the brick's `NODES`³, x fastest) of brick `b`.
+    fn dense_node(&self, b: usize, k: usize) -> Point3<Real> {
+        let (bx, by, bz) = unflatten(b, [self.bricks[0], self.bricks[1]]);
+        let (x, y, z) = unflatten(k, [NODES, NODES]);
+        let node = Vector3::new(
+            (bx * BRICK + x) as Real,
+            (by * BRICK + y) as Real,
+            (bz * BRICK + z) as Real,
+        );
+        self.origin + node * self.cell
     }
 }
 
-/// Half-thickness given to open meshes (metres): one cell of
-/// [`DEFAULT_CELL`].
-const SKIN: Real = DEFAULT_CELL;
-
-/// The exact signed distance used to build a field, for tests and tools
-/// that want to check a field against it.
-pub fn exact_distance(world: &CollisionWorld, p: &Point3<Real>) -> Real {
-    Sampler::new(world).distance(p)
+/// `f(0..n)` in order, on `pool`'s threads (on this one for `None`). Each
+/// value depends on its index alone, so the result is the same whatever the
+/// threads and however rayon splits the work.
+fn map_indices<T: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    n: usize,
+    f: impl Fn(usize) -> T + Sync + Send,
+) -> Vec<T> {
+    match pool {
+        Some(pool) => pool.install(|| (0..n).into_par_iter().map(f).collect()),
+        None => (0..n).map(f).collect(),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hrrtc_core::geometry::collision::boxes;
+    use crate::field::exact_distance::exact_distance;
+    use hrrtc_core::geometry::collision::{boxes, Obstacle, Solid};
     use hrrtc_core::geometry::mesh::Mesh;
+    use hrrtc_core::na::Isometry3;
     use hrrtc_core::rng::Rng;
 
     fn region(h: Real) -> Aabb {
@@ -605,27 +487,6 @@ mod tests {
     }
 
     #[test]
-    fn shell_contacts_report_the_deepest_point_and_the_normal() {
-        let w = boxes(&[([0.05, 0.3, 0.3], [0.0, 0.0, 0.0])]);
-        let f = DistanceField::build(&w, region(0.2), 0.0025, 0.005).unwrap();
-        let shell = PointShell::sample(&Mesh::cuboid([0.1, 0.1, 0.1]), 0.01);
-        // The cube's -x face 1 mm into the wall's +x face (x = 0.025).
-        let pose = Config::translation(0.025 + 0.05 - 0.001, 0.0, 0.0);
-        let c = shell_contacts(&f, &shell, &pose, 0.0);
-        assert_eq!(c.contacts.len(), 121);
-        let deepest = c.deepest().unwrap();
-        assert!((deepest.depth - 0.001).abs() < 1e-4);
-        assert!(deepest.normal.x > 0.999);
-        assert!(c.penetrating());
-        // 2 mm away: nothing within 1 mm, the face within 3 mm.
-        let away = Config::translation(0.025 + 0.052, 0.0, 0.0);
-        assert!(!shell_contacts(&f, &shell, &away, 0.001).any());
-        assert_eq!(shell_contacts(&f, &shell, &away, 0.003).contacts.len(), 121);
-        // Far away: the early out.
-        assert!(!shell_contacts(&f, &shell, &Config::translation(0.2, 0.0, 0.0), 0.003).any());
-    }
-
-    #[test]
     fn bad_sizes_are_refused() {
         let w = boxes(&[([0.1, 0.1, 0.1], [0.0, 0.0, 0.0])]);
         assert!(matches!(
@@ -653,5 +514,42 @@ mod tests {
         let f = DistanceField::build(&w, region(0.2), 0.01, 0.02).unwrap();
         assert!(f.distance(&Point3::new(5.0, 0.0, 0.0)) > 4.0);
         let _ = f.distance(&Point3::new(Real::NAN, 0.0, Real::INFINITY));
+    }
+
+    #[test]
+    fn the_parallel_build_is_the_one_thread_build_bit_for_bit() {
+        // A plate with a block through it (the union boundary's depths) and
+        // a mesh beside them, sampled on three threads and on one.
+        let w = CollisionWorld::new(
+            Solid::cuboid([0.1, 0.1, 0.1]),
+            vec![
+                Obstacle::new(
+                    "plate",
+                    Solid::cuboid([0.01, 0.3, 0.3]),
+                    Isometry3::identity(),
+                ),
+                Obstacle::new(
+                    "block",
+                    Solid::cuboid([0.04, 0.04, 0.04]),
+                    Isometry3::translation(0.0, 0.05, 0.03),
+                ),
+                Obstacle::new(
+                    "mesh",
+                    Solid::mesh(&mut Mesh::cuboid([0.05, 0.05, 0.05])),
+                    Isometry3::translation(0.06, -0.05, 0.0),
+                ),
+            ],
+        );
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let build = |pool| DistanceField::build_on(&w, region(0.2), 0.004, 0.008, pool).unwrap();
+        let (parallel, alone) = (build(Some(&pool)), build(None));
+        let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert!(parallel.dense_bricks() > 0);
+        assert_eq!(parallel.slots, alone.slots);
+        assert_eq!(bits(&parallel.coarse), bits(&alone.coarse));
+        assert_eq!(bits(&parallel.dense), bits(&alone.dense));
     }
 }

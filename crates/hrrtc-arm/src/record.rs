@@ -100,22 +100,74 @@ pub enum RecordError {
     },
     #[error("{path}: unknown trajectory extension (expected .csv or .msgpack)")]
     Extension { path: PathBuf },
-    #[error("{path}, line {line}: {message}")]
+    #[error("{path}, line {line}: {problem}")]
     Csv {
         path: PathBuf,
         line: usize,
-        message: String,
+        problem: LineError,
     },
     #[error("{path}: not a trajectory MessagePack file: {message}")]
     Msgpack { path: PathBuf, message: String },
-    #[error("{path}: sample {index}: {message}")]
+    #[error("{path}: sample {index}: {problem}")]
     Invalid {
         path: PathBuf,
         index: usize,
-        message: String,
+        problem: SampleError,
     },
-    #[error("{path}: {message}")]
-    Header { path: PathBuf, message: String },
+    #[error("{path}: {problem}")]
+    Header { path: PathBuf, problem: HeaderError },
+}
+
+/// What is wrong with a line of a CSV trajectory (line 0: the file).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LineError {
+    #[error("period '{0}' is not a number")]
+    Period(String),
+    #[error("expected the header {}", CSV_COLUMNS.join(","))]
+    Header,
+    #[error("no header line")]
+    NoHeader,
+    #[error("{found} columns, expected {}", CSV_COLUMNS.len())]
+    Columns { found: usize },
+    #[error("column {column} ('{text}') is not a number")]
+    NotANumber { column: &'static str, text: String },
+    #[error("column seq ('{0}') is not a whole number")]
+    Seq(String),
+    #[error("column contact ('{0}') must be 0 or 1")]
+    Contact(String),
+}
+
+/// What is wrong with a recorded sample.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    #[error("time {t} does not increase (previous {previous})")]
+    Time { t: f64, previous: f64 },
+    /// The handle pose, as the file's validation names it.
+    #[error("handle: {0}")]
+    Handle(PoseError),
+    /// A pose to be replayed (the replay names no field).
+    #[error(transparent)]
+    Pose(PoseError),
+}
+
+/// What is wrong with a recorded pose (x, y, z, qx, qy, qz, qw).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PoseError {
+    #[error("pose {0:?} has a NaN or infinite value")]
+    NotFinite([Real; 7]),
+    #[error("quaternion {quaternion:?} is not unit length (norm {norm})")]
+    NotUnit { quaternion: [Real; 4], norm: Real },
+}
+
+/// What is wrong with a trajectory as a whole.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum HeaderError {
+    #[error("format {format:?} version {version}, expected {FORMAT:?} version {VERSION}")]
+    Format { format: String, version: u32 },
+    #[error("period {0} is not positive")]
+    Period(f64),
+    #[error("no samples")]
+    NoSamples,
 }
 
 fn pose(q: &Config) -> [Real; 7] {
@@ -148,11 +200,11 @@ impl Sample {
 
     /// The handle pose, checked: finite, unit quaternion (normalised when
     /// within 1e-3 of unit length).
-    pub fn handle_pose(&self) -> Result<Config, String> {
+    pub fn handle_pose(&self) -> Result<Config, PoseError> {
         to_pose(&self.handle)
     }
 
-    pub fn proxy_pose(&self) -> Result<Config, String> {
+    pub fn proxy_pose(&self) -> Result<Config, PoseError> {
         to_pose(&self.proxy)
     }
 
@@ -168,17 +220,16 @@ impl Sample {
     }
 }
 
-fn to_pose(a: &[Real; 7]) -> Result<Config, String> {
+fn to_pose(a: &[Real; 7]) -> Result<Config, PoseError> {
     if !a.iter().all(|v| v.is_finite()) {
-        return Err(format!("pose {a:?} has a NaN or infinite value"));
+        return Err(PoseError::NotFinite(*a));
     }
     let q = Quaternion::new(a[6], a[3], a[4], a[5]);
     if (q.norm() - 1.0).abs() > 1.0e-3 {
-        return Err(format!(
-            "quaternion {:?} is not unit length (norm {})",
-            &a[3..],
-            q.norm()
-        ));
+        return Err(PoseError::NotUnit {
+            quaternion: [a[3], a[4], a[5], a[6]],
+            norm: q.norm(),
+        });
     }
     // Already unit to f32 precision: keep the bits (a replay must reproduce
     // the run exactly); otherwise normalise.
@@ -241,10 +292,10 @@ impl Trajectory {
                 if t.format != FORMAT || t.version != VERSION {
                     return Err(RecordError::Header {
                         path: path.to_owned(),
-                        message: format!(
-                            "format {:?} version {}, expected {FORMAT:?} version {VERSION}",
-                            t.format, t.version
-                        ),
+                        problem: HeaderError::Format {
+                            format: t.format,
+                            version: t.version,
+                        },
                     });
                 }
                 t
@@ -255,34 +306,33 @@ impl Trajectory {
     }
 
     fn validate(&self, path: &Path) -> Result<(), RecordError> {
-        let invalid = |index, message: String| RecordError::Invalid {
+        let invalid = |index, problem| RecordError::Invalid {
             path: path.to_owned(),
             index,
-            message,
+            problem,
+        };
+        let header = |problem| RecordError::Header {
+            path: path.to_owned(),
+            problem,
         };
         if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(RecordError::Header {
-                path: path.to_owned(),
-                message: format!("period {} is not positive", self.period),
-            });
+            return Err(header(HeaderError::Period(self.period)));
         }
         if self.samples.is_empty() {
-            return Err(RecordError::Header {
-                path: path.to_owned(),
-                message: "no samples".into(),
-            });
+            return Err(header(HeaderError::NoSamples));
         }
         let mut last = f64::NEG_INFINITY;
         for (i, s) in self.samples.iter().enumerate() {
             if !(s.t.is_finite() && s.t > last) {
-                return Err(invalid(
-                    i,
-                    format!("time {} does not increase (previous {last})", s.t),
-                ));
+                let problem = SampleError::Time {
+                    t: s.t,
+                    previous: last,
+                };
+                return Err(invalid(i, problem));
             }
             last = s.t;
             s.handle_pose()
-                .map_err(|m| invalid(i, format!("handle: {m}")))?;
+                .map_err(|e| invalid(i, SampleError::Handle(e)))?;
         }
         Ok(())
     }
@@ -320,10 +370,10 @@ impl Trajectory {
     }
 
     pub fn from_csv(text: &str, path: &Path) -> Result<Trajectory, RecordError> {
-        let err = |line: usize, message: String| RecordError::Csv {
+        let err = |line: usize, problem| RecordError::Csv {
             path: path.to_owned(),
             line,
-            message,
+            problem,
         };
         let mut t = Trajectory::new("", 0.0);
         let mut header_seen = false;
@@ -340,7 +390,7 @@ impl Trajectory {
                         let w = words.next().unwrap_or("");
                         t.period = w
                             .parse()
-                            .map_err(|_| err(n + 1, format!("period '{w}' is not a number")))?;
+                            .map_err(|_| err(n + 1, LineError::Period(w.to_string())))?;
                     }
                     _ => {}
                 }
@@ -349,18 +399,15 @@ impl Trajectory {
             if !header_seen {
                 let cols: Vec<&str> = line.split(',').map(str::trim).collect();
                 if cols != CSV_COLUMNS {
-                    return Err(err(
-                        n + 1,
-                        format!("expected the header {}", CSV_COLUMNS.join(",")),
-                    ));
+                    return Err(err(n + 1, LineError::Header));
                 }
                 header_seen = true;
                 continue;
             }
-            t.samples.push(parse_row(line).map_err(|m| err(n + 1, m))?);
+            t.samples.push(parse_row(line).map_err(|e| err(n + 1, e))?);
         }
         if !header_seen {
-            return Err(err(0, "no header line".into()));
+            return Err(err(0, LineError::NoHeader));
         }
         if t.period == 0.0 {
             // No period comment: the spacing of the first two samples.
@@ -373,24 +420,21 @@ impl Trajectory {
     }
 }
 
-fn parse_row(line: &str) -> Result<Sample, String> {
+fn parse_row(line: &str) -> Result<Sample, LineError> {
     let cells: Vec<&str> = line.split(',').map(str::trim).collect();
     if cells.len() != CSV_COLUMNS.len() {
-        return Err(format!(
-            "{} columns, expected {}",
-            cells.len(),
-            CSV_COLUMNS.len()
-        ));
+        return Err(LineError::Columns { found: cells.len() });
     }
-    let real = |i: usize| -> Result<Real, String> {
-        cells[i]
-            .parse::<Real>()
-            .map_err(|_| format!("column {} ('{}') is not a number", CSV_COLUMNS[i], cells[i]))
+    let real = |i: usize| -> Result<Real, LineError> {
+        cells[i].parse::<Real>().map_err(|_| LineError::NotANumber {
+            column: CSV_COLUMNS[i],
+            text: cells[i].to_string(),
+        })
     };
-    let arr = |from: usize| -> Result<[Real; 3], String> {
+    let arr = |from: usize| -> Result<[Real; 3], LineError> {
         Ok([real(from)?, real(from + 1)?, real(from + 2)?])
     };
-    let pose = |from: usize| -> Result<[Real; 7], String> {
+    let pose = |from: usize| -> Result<[Real; 7], LineError> {
         let mut p = [0.0; 7];
         for (k, slot) in p.iter_mut().enumerate() {
             *slot = real(from + k)?;
@@ -398,12 +442,13 @@ fn parse_row(line: &str) -> Result<Sample, String> {
         Ok(p)
     };
     Ok(Sample {
-        t: cells[0]
-            .parse()
-            .map_err(|_| format!("column t ('{}') is not a number", cells[0]))?,
+        t: cells[0].parse().map_err(|_| LineError::NotANumber {
+            column: CSV_COLUMNS[0],
+            text: cells[0].to_string(),
+        })?,
         seq: cells[1]
             .parse()
-            .map_err(|_| format!("column seq ('{}') is not a whole number", cells[1]))?,
+            .map_err(|_| LineError::Seq(cells[1].to_string()))?,
         handle: pose(2)?,
         proxy: pose(9)?,
         force: arr(16)?,
@@ -411,7 +456,7 @@ fn parse_row(line: &str) -> Result<Sample, String> {
         contact: match cells[22] {
             "0" => false,
             "1" => true,
-            other => return Err(format!("column contact ('{other}') must be 0 or 1")),
+            other => return Err(LineError::Contact(other.to_string())),
         },
         contact_point: arr(23)?,
         contact_normal: arr(26)?,

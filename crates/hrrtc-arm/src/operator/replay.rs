@@ -6,7 +6,7 @@ use hrrtc_core::Config;
 
 use super::{Observation, Operator};
 use crate::handle::HandCommand;
-use crate::record::{RecordError, Trajectory};
+use crate::record::{HeaderError, RecordError, SampleError, Trajectory};
 
 pub struct ReplayOperator {
     times: Vec<f64>,
@@ -25,10 +25,10 @@ impl ReplayOperator {
         let mut times = Vec::with_capacity(t.samples.len());
         let mut poses = Vec::with_capacity(t.samples.len());
         for (index, s) in t.samples.iter().enumerate() {
-            let pose = s.handle_pose().map_err(|message| RecordError::Invalid {
+            let pose = s.handle_pose().map_err(|e| RecordError::Invalid {
                 path: "replay".into(),
                 index,
-                message,
+                problem: SampleError::Pose(e),
             })?;
             times.push(s.t);
             poses.push(pose);
@@ -36,7 +36,7 @@ impl ReplayOperator {
         if poses.is_empty() {
             return Err(RecordError::Header {
                 path: "replay".into(),
-                message: "no samples".into(),
+                problem: HeaderError::NoSamples,
             });
         }
         Ok(ReplayOperator {

@@ -6,10 +6,14 @@
 //! no difference): libzmq's REP keeps routing state from one request to the
 //! next, and after a hostile peer's malformed request from a connection that
 //! has since closed, it lost the reply to the next, legitimate client. Here
-//! each reply's envelope is taken from its own request only. Loading a scene happens here, so the planner only swaps it in;
+//! each reply's envelope is taken from its own request only. Loading a
+//! scene happens here, so the planner only checks it and swaps it in;
 //! commands that change the planner are handed to the planner thread, which
-//! takes them between two iterations.
+//! takes them between two iterations. What it reads (the scene, the
+//! parameters, the solution, the status) it reads from the planner's board
+//! and the status view, without asking the planner.
 
+use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -24,10 +28,13 @@ use hrrtc_link::socket;
 use hrrtc_link::DropLog;
 
 use crate::planner::{Ack, Command, Order};
+use crate::scene::SceneCtx;
 use crate::scene_wire;
-use crate::shared::{SceneCtx, Shared};
+use crate::shutdown::{Shutdown, Trigger};
+use crate::status::StatusView;
 use crate::MAX_PARTS;
 
+/// How long a wait on the socket lasts before the stop signal is checked.
 const TICK: Duration = Duration::from_millis(20);
 
 /// How long a request waits for the planner thread (one iteration, at most a
@@ -36,25 +43,38 @@ const PLANNER_TIMEOUT: Duration = Duration::from_secs(10);
 
 pub const SERVER: &str = concat!("hrrtcd ", env!("CARGO_PKG_VERSION"));
 
+/// Why `load_scene` names no file it may read.
+#[derive(Debug, thiserror::Error)]
+enum SceneFileError {
+    #[error(
+        "scenes are named relative to the daemon's scene directory {}, without '..'",
+        dir.display()
+    )]
+    Outside { dir: PathBuf },
+    #[error("scene directory {}: {why}", dir.display())]
+    Directory { dir: PathBuf, why: std::io::Error },
+    #[error("{0}")]
+    Unresolved(std::io::Error),
+}
+
 pub struct Control {
     pub socket: hrrtc_link::socket::Guarded,
-    pub shared: Arc<Shared>,
+    pub status: Arc<StatusView>,
     pub planner: Sender<Order>,
     /// `load_scene` reads only below this directory.
-    pub scene_dir: std::path::PathBuf,
+    pub scene_dir: PathBuf,
+    /// A `shutdown` request fires it.
+    pub stop: Trigger,
+    pub shutdown: Shutdown,
 }
 
 impl Control {
     /// The file `load_scene` names: a path relative to the scene directory
     /// (`.toml` may be left out), which must stay inside it, symlinks
     /// resolved. A peer on the control socket may not read the host's files.
-    fn scene_file(&self, name: &str) -> Result<std::path::PathBuf, String> {
-        use std::path::{Component, Path};
-        let refuse = || {
-            format!(
-                "scenes are named relative to the daemon's scene directory {}, without '..'",
-                self.scene_dir.display()
-            )
+    fn scene_file(&self, name: &str) -> Result<PathBuf, SceneFileError> {
+        let refuse = || SceneFileError::Outside {
+            dir: self.scene_dir.clone(),
         };
         let relative = Path::new(name);
         if name.is_empty()
@@ -71,8 +91,11 @@ impl Control {
         let dir = self
             .scene_dir
             .canonicalize()
-            .map_err(|e| format!("scene directory {}: {e}", self.scene_dir.display()))?;
-        let real = file.canonicalize().map_err(|e| e.to_string())?;
+            .map_err(|why| SceneFileError::Directory {
+                dir: self.scene_dir.clone(),
+                why,
+            })?;
+        let real = file.canonicalize().map_err(SceneFileError::Unresolved)?;
         if !real.starts_with(&dir) {
             return Err(refuse());
         }
@@ -81,7 +104,7 @@ impl Control {
 
     pub fn run(self) {
         let mut log = DropLog::new("control");
-        while !self.shared.stopping() {
+        while !self.shutdown.fired() {
             if !socket::readable(&self.socket, TICK) {
                 continue;
             }
@@ -137,7 +160,7 @@ impl Control {
             }
             if shutdown {
                 tracing::info!("shutdown requested over the control socket");
-                self.shared.request_stop();
+                self.stop.fire();
             }
         }
     }
@@ -153,7 +176,7 @@ impl Control {
                 Ok(Response::Hello(HelloInfo {
                     protocol: PROTOCOL_VERSION,
                     server: SERVER.into(),
-                    scene: self.shared.scene().map(|c| c.scene.name.clone()),
+                    scene: self.scene().map(|c| c.scene.name.clone()),
                 }))
             }
             Request::LoadScene { path } => match self.scene_file(&path) {
@@ -166,17 +189,17 @@ impl Control {
                 },
             },
             Request::SetParams(p) => {
-                let current = crate::latest::lock(&self.shared.params).clone();
+                let current = self.status.planner.params.borrow().clone();
                 match current.with(&p) {
                     Ok(params) => self
                         .order(Command::SetParams(params))
                         .map(|()| Response::SetParams),
-                    Err(why) => Err((ErrorCode::InvalidParam, why)),
+                    Err(why) => Err((ErrorCode::InvalidParam, why.to_string())),
                 }
             }
             Request::GetParams => {
-                let params = crate::latest::lock(&self.shared.params).clone();
-                let scene = self.shared.scene();
+                let params = self.status.planner.params.borrow().clone();
+                let scene = self.scene();
                 Ok(Response::GetParams(
                     params.values(scene.as_ref().map(|c| c.scene.as_ref())),
                 ))
@@ -184,8 +207,8 @@ impl Control {
             Request::Start => self.order(Command::Start).map(|()| Response::Start),
             Request::Pause => self.order(Command::Pause).map(|()| Response::Pause),
             Request::Reset => self.order(Command::Reset).map(|()| Response::Reset),
-            Request::GetStatus => Ok(Response::GetStatus(Box::new(self.shared.status()))),
-            Request::GetPath => match self.shared.solution() {
+            Request::GetStatus => Ok(Response::GetStatus(Box::new(self.status.status()))),
+            Request::GetPath => match self.status.planner.solution.borrow().clone() {
                 Some(s) => Ok(Response::GetPath(s.path.clone())),
                 None => Err((
                     ErrorCode::NoPath,
@@ -193,7 +216,7 @@ impl Control {
                 )),
             },
             Request::Shutdown => Ok(Response::Shutdown),
-            Request::GetScene { first } => match self.shared.scene() {
+            Request::GetScene { first } => match self.scene() {
                 None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
                 Some(c) if first > 0 && first >= c.scene.world.obstacles.len() as u64 => Err((
                     ErrorCode::InvalidParam,
@@ -206,13 +229,17 @@ impl Control {
                     &c.scene, first,
                 )))),
             },
-            Request::GetMesh { mesh, chunk } => match self.shared.scene() {
+            Request::GetMesh { mesh, chunk } => match self.scene() {
                 None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
                 Some(c) => scene_wire::mesh_chunk(&c.scene, mesh, chunk)
                     .map(Response::GetMesh)
-                    .map_err(|why| (ErrorCode::InvalidParam, why)),
+                    .map_err(|why| (ErrorCode::InvalidParam, why.to_string())),
             },
         })
+    }
+
+    fn scene(&self) -> Option<Arc<SceneCtx>> {
+        self.status.planner.scene.borrow().clone()
     }
 
     fn order(&self, command: Command) -> Ack {

@@ -18,8 +18,38 @@
 
 use hrrtc_core::na::{UnitQuaternion, Vector3};
 use hrrtc_core::Config;
+use serde::{Deserialize, Serialize};
 
-use crate::config::GuidanceParams;
+/// The guidance spring that pulls the operator's part towards the solution
+/// path once there is one (the law above).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GuidanceParams {
+    /// Pull towards the nearest point of the path per metre away (N/m).
+    pub stiffness: f64,
+    /// Constant push along the path towards the goal (N), faded out over the
+    /// last `fade_length` metres.
+    pub along: f64,
+    pub fade_length: f64,
+    /// The force is clamped to this magnitude (N).
+    pub max_force: f64,
+    /// Twist towards the path's orientation there, per radian (N·m/rad).
+    pub angular_stiffness: f64,
+    /// The torque is clamped to this magnitude (N·m).
+    pub max_torque: f64,
+}
+
+impl Default for GuidanceParams {
+    fn default() -> Self {
+        GuidanceParams {
+            stiffness: 200.0,
+            along: 1.0,
+            fade_length: 0.05,
+            max_force: 5.0,
+            angular_stiffness: 0.5,
+            max_torque: 0.2,
+        }
+    }
+}
 
 /// The force (N) and torque (N·m) guiding a part at `q` along `waypoints`.
 pub fn guidance(waypoints: &[Config], q: &Config, g: &GuidanceParams) -> ([f64; 3], [f64; 3]) {

@@ -17,27 +17,41 @@
 //! - [`web`]: with `--web`, the browser front end and its WebSocket, a
 //!   protocol client of the daemon's own sockets.
 //!
-//! Between them: latest-value slots (`latest`) where only the newest
-//! matters, bounded channels that are offered to without blocking elsewhere,
-//! and `shared` state for the status. The sockets are made by `hrrtc-link`,
-//! the same on both ends of the link; [`guidance`] is the spring law that
-//! leads the operator along the solution.
+//! Between them: latest-value slots ([`latest`]) where only the newest
+//! matters, bounded channels that are offered to without blocking
+//! elsewhere, and for the status what each thread publishes and alone
+//! writes (the planner's board, the device counters, the link's report, the
+//! gateway's counters), which [`status`] puts together. One broadcast
+//! signal ([`shutdown`]) stops them all. A run is prepared from its
+//! [`DaemonConfig`] before anything is bound (`prepared`). The sockets are
+//! made by `hrrtc-link`, the same on both ends of the link; [`guidance`] is
+//! the spring law that leads the operator along the solution.
 //!
 //! Embedding: [`Daemon::start`] with a [`DaemonConfig`] returns a
 //! [`DaemonHandle`] to read the status, stop, and [`DaemonHandle::join`].
 
 pub mod checkpoint;
+mod clock;
 pub mod config;
 mod control;
 mod daemon;
 mod device;
+mod endpoints;
+mod error;
 pub mod guidance;
 mod latest;
 mod operator;
+mod outgoing;
+mod params;
 mod planner;
+mod prepared;
 mod publisher;
+mod scene;
 mod scene_wire;
-mod shared;
+mod shutdown;
+mod sockets;
+mod status;
+mod summary;
 pub mod web;
 
 /// The most frames the daemon keeps of one message: its messages have at
@@ -45,33 +59,8 @@ pub mod web;
 /// read to its end and refused.
 const MAX_PARTS: usize = 8;
 
-use std::path::PathBuf;
-
 pub use config::{DaemonConfig, Endpoints, FileConfig, GuidanceParams, PlannerParams};
 pub use control::SERVER;
-pub use daemon::{Daemon, DaemonHandle, Stopper, Summary};
-
-/// Why a daemon could not start or finish.
-#[derive(Debug, thiserror::Error)]
-pub enum DaemonError {
-    #[error("invalid configuration: {0}")]
-    Config(String),
-    #[error("cannot load scene {}: {source}", path.display())]
-    Scene {
-        path: PathBuf,
-        source: hrrtc_core::scene::SceneError,
-    },
-    #[error(transparent)]
-    Link(#[from] hrrtc_link::LinkError),
-    #[error(transparent)]
-    Checkpoint(#[from] checkpoint::CheckpointError),
-    #[error("cannot resume {}: {why}", path.display())]
-    Resume { path: PathBuf, why: String },
-    #[error("cannot start a thread: {0}")]
-    Thread(std::io::Error),
-    #[error("cannot write {}: {source}", path.display())]
-    Write {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-}
+pub use daemon::{Daemon, DaemonHandle, Stopper};
+pub use error::DaemonError;
+pub use summary::Summary;

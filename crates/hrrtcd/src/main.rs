@@ -143,8 +143,13 @@ fn reachable_from_other_hosts(endpoint: &str) -> bool {
     !(host == "localhost" || host == "::1" || host.starts_with("127."))
 }
 
-fn parse_shooter(s: &str) -> Result<Shooter, String> {
-    Shooter::from_name(s).ok_or_else(|| format!("{s:?}: expected hrrtc, irrtc or none"))
+/// A `--shooter` value that names no shooter.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:?}: expected hrrtc, irrtc or none")]
+struct UnknownShooter(String);
+
+fn parse_shooter(s: &str) -> Result<Shooter, UnknownShooter> {
+    Shooter::from_name(s).ok_or_else(|| UnknownShooter(s.to_string()))
 }
 
 fn main() -> ExitCode {
@@ -167,29 +172,19 @@ fn main() -> ExitCode {
     }
 }
 
+/// The configuration the flags and the `--config` file give, with the
+/// binary's own range checks; the daemon checks the rest when it starts.
 fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
     let mut config = DaemonConfig::default();
     if let Some(file) = &args.config {
-        let bytes = hrrtc_core::files::read_regular(file, hrrtc_core::files::MAX_SCENE_BYTES)
-            .with_context(|| format!("cannot read {}", file.display()))?;
-        let text = String::from_utf8(bytes)
-            .with_context(|| format!("{} is not UTF-8 text", file.display()))?;
-        let parsed: FileConfig =
-            toml::from_str(&text).with_context(|| format!("in {}", file.display()))?;
-        config = parsed
-            .apply(config)
-            .map_err(anyhow::Error::msg)
-            .with_context(|| format!("in {}", file.display()))?;
+        config = from_file(file, config)?;
     }
-    config.params = config
-        .params
-        .with(&hrrtc_proto::Params {
-            alpha: args.alpha,
-            shooter: args.shooter,
-            seed: args.seed,
-            ..Default::default()
-        })
-        .map_err(anyhow::Error::msg)?;
+    config.params = config.params.with(&hrrtc_proto::Params {
+        alpha: args.alpha,
+        shooter: args.shooter,
+        seed: args.seed,
+        ..Default::default()
+    })?;
     config.scene = args.scene.or(config.scene);
     config.scene_dir = args.scene_dir.or(config.scene_dir);
     config.max_nodes = args.max_nodes.unwrap_or(config.max_nodes);
@@ -208,8 +203,7 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
         );
     }
     if let Some(s) = args.checkpoint_every {
-        config.checkpoint_every =
-            hrrtcd::config::checkpoint_every(s).map_err(anyhow::Error::msg)?;
+        config.checkpoint_every = hrrtcd::config::checkpoint_every(s)?;
     }
     config.checkpoint = if args.no_checkpoint {
         None
@@ -259,6 +253,26 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
             three: args.web_three.clone(),
         });
     }
+    exposure(&config, args.insecure)?;
+    Ok(config)
+}
+
+/// `config` with the TOML file at `file` applied over it.
+fn from_file(file: &std::path::Path, config: DaemonConfig) -> anyhow::Result<DaemonConfig> {
+    let bytes = hrrtc_core::files::read_regular(file, hrrtc_core::files::MAX_SCENE_BYTES)
+        .with_context(|| format!("cannot read {}", file.display()))?;
+    let text = String::from_utf8(bytes)
+        .with_context(|| format!("{} is not UTF-8 text", file.display()))?;
+    let parsed: FileConfig =
+        toml::from_str(&text).with_context(|| format!("in {}", file.display()))?;
+    parsed
+        .apply(config)
+        .with_context(|| format!("in {}", file.display()))
+}
+
+/// Refuses endpoints other hosts can reach without CURVE, unless
+/// `--insecure`; says which security is on.
+fn exposure(config: &DaemonConfig, insecure: bool) -> anyhow::Result<()> {
     let e = &config.endpoints;
     let exposed: Vec<&str> = [&e.device, &e.publish, &e.control]
         .into_iter()
@@ -272,7 +286,7 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
             "CURVE on: peers authenticate with an allowed key, traffic is encrypted"
         );
     } else if !exposed.is_empty() {
-        if !args.insecure {
+        if !insecure {
             anyhow::bail!(
                 "{} can be reached from other hosts without authentication; give the daemon \
                  CURVE keys (--curve-secret, --curve-clients; `hrrtc keygen`), bind 127.0.0.1, \
@@ -282,7 +296,7 @@ fn config(args: RunArgs) -> anyhow::Result<DaemonConfig> {
         }
         tracing::warn!(endpoints = %exposed.join(", "), "--insecure: unauthenticated endpoints reachable from other hosts");
     }
-    Ok(config)
+    Ok(())
 }
 
 fn run(args: RunArgs) -> anyhow::Result<()> {

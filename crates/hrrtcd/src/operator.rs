@@ -9,8 +9,9 @@
 //! planner's own decision ([`hrrtc_core::contact::mode_for`]), and declares
 //! the link stale when states stop coming, which puts the planner in machine
 //! mode.
+//! mode. It alone writes the link's state and the feedback counters.
 
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -20,54 +21,103 @@ use hrrtc_core::contact::{self, mode_for};
 use hrrtc_core::contact::{DeviceReading, OperatorState};
 use hrrtc_link::convert::{config_from_pose, unit3, vec3, vector, wide};
 use hrrtc_proto::{ContactPlane, Ellipse, Feedback, Link, Message, Mode, PlannerState};
+use tokio::sync::watch;
 
-use crate::config::GuidanceParams;
+use crate::clock::Clock;
 use crate::device::Arrival;
-use crate::guidance::guidance;
-use crate::latest::{lock, Latest};
-use crate::publisher::Outgoing;
-use crate::shared::{SceneCtx, Shared};
+use crate::guidance::{guidance, GuidanceParams};
+use crate::latest::Latest;
+use crate::outgoing::Outgoing;
+use crate::params::PlannerParams;
+use crate::planner::{Cached, Progress, Solution};
+use crate::scene::{SceneCtx, SceneSlot};
+use crate::shutdown::Shutdown;
 
+/// How long a wait for a device state lasts before the link's staleness
+/// and the stop signal are looked at.
 const TICK: Duration = Duration::from_millis(10);
 
+/// The link's state and the feedback counters, for the status and the
+/// summary.
+#[derive(Default)]
+pub struct LinkReport {
+    link: AtomicU8,
+    /// Feedback messages handed to the publisher, and those it had no room
+    /// for (a publisher that fell behind).
+    feedback_sent: AtomicU64,
+    feedback_dropped: AtomicU64,
+}
+
+impl LinkReport {
+    pub fn link(&self) -> Link {
+        match self.link.load(Ordering::Acquire) {
+            1 => Link::Up,
+            2 => Link::Stale,
+            _ => Link::Never,
+        }
+    }
+
+    /// Feedback messages handed to the publisher, and those dropped.
+    pub fn feedback(&self) -> (u64, u64) {
+        (
+            self.feedback_sent.load(Ordering::Relaxed),
+            self.feedback_dropped.load(Ordering::Relaxed),
+        )
+    }
+
+    fn set_link(&self, l: Link) {
+        let v = match l {
+            Link::Never => 0,
+            Link::Up => 1,
+            Link::Stale => 2,
+        };
+        self.link.store(v, Ordering::Release);
+    }
+}
+
 pub struct OperatorThread {
-    pub shared: Arc<Shared>,
+    pub clock: Clock,
+    pub report: Arc<LinkReport>,
     pub input: Arc<Latest<Arrival>>,
     pub planner: Arc<Latest<Option<OperatorState>>>,
     pub out: Sender<Outgoing>,
+    /// What it reads of the planner's board.
+    pub scene: SceneSlot,
+    pub params: watch::Receiver<Arc<PlannerParams>>,
+    pub progress: Arc<Progress>,
+    pub solution: watch::Receiver<Option<Arc<Solution>>>,
     pub guidance: GuidanceParams,
     pub stale_after: Duration,
+    pub shutdown: Shutdown,
 }
 
 impl OperatorThread {
     pub fn run(self) {
-        let shared = &self.shared;
+        let report = &self.report;
         let mut seen = 0;
         let mut previous: Option<OperatorState> = None;
         let mut last_arrival: Option<Instant> = None;
-        let mut generation = u64::MAX;
-        let mut scene: Option<Arc<SceneCtx>> = None;
+        let mut scenes: Cached<Option<Arc<SceneCtx>>> = Cached::new(self.scene.clone());
+        let mut param_sets = Cached::new(self.params.clone());
         let mut feedback_seq = 0u64;
-        while !shared.stopping() {
+        while !self.shutdown.fired() {
             let Some(arrival) = self.input.wait(&mut seen, TICK) else {
                 let stale = last_arrival.is_some_and(|t| t.elapsed() >= self.stale_after);
-                if stale && shared.link() == Link::Up {
+                if stale && report.link() == Link::Up {
                     tracing::info!("device link stale: planning on without the operator");
-                    shared.set_link(Link::Stale);
+                    report.set_link(Link::Stale);
                     previous = None;
                     self.planner.publish(None);
                 }
                 continue;
             };
-            if shared.link() != Link::Up {
+            if report.link() != Link::Up {
                 tracing::info!("device link up");
-                shared.set_link(Link::Up);
+                report.set_link(Link::Up);
             }
             last_arrival = Some(arrival.at);
-            let g = shared.scene_generation.load(Ordering::Acquire);
-            if g != generation {
-                generation = g;
-                scene = shared.scene();
+            let (scene, new_scene) = scenes.get();
+            if new_scene {
                 previous = None;
             }
             let state = &arrival.state;
@@ -75,8 +125,8 @@ impl OperatorThread {
                 pose: config_from_pose(&state.pose),
                 force: vector(&state.force),
             };
-            let params = lock(&shared.params).clone();
-            if let Some(ctx) = &scene {
+            let (params, _) = param_sets.get();
+            if let Some(ctx) = scene {
                 // The pose was validated on arrival, so the update cannot
                 // refuse it; if it did, the previous state stands.
                 let sampling = params.ellipse();
@@ -87,7 +137,7 @@ impl OperatorThread {
                     self.planner.publish(Some(op));
                 }
             }
-            let mut fb = self.feedback(previous.as_ref(), &reading, &params);
+            let mut fb = self.feedback(previous.as_ref(), &reading, params);
             fb.seq = feedback_seq;
             fb.device_seq = state.seq;
             fb.device_t = state.t;
@@ -95,9 +145,9 @@ impl OperatorThread {
             fb.handle = Some(state.handle);
             feedback_seq += 1;
             match self.out.try_send(Outgoing::Feedback(Box::new(fb))) {
-                Ok(()) => shared.feedback_sent.fetch_add(1, Ordering::Relaxed),
+                Ok(()) => report.feedback_sent.fetch_add(1, Ordering::Relaxed),
                 Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                    shared.feedback_dropped.fetch_add(1, Ordering::Relaxed)
+                    report.feedback_dropped.fetch_add(1, Ordering::Relaxed)
                 }
             };
         }
@@ -109,11 +159,10 @@ impl OperatorThread {
         &self,
         op: Option<&OperatorState>,
         reading: &DeviceReading,
-        params: &crate::config::PlannerParams,
+        params: &PlannerParams,
     ) -> Feedback {
-        let shared = &self.shared;
         let kind = params.shooter_kind();
-        let mode = match shared.state() {
+        let mode = match self.progress.state() {
             PlannerState::Idle => Mode::Idle,
             PlannerState::Paused => Mode::Paused,
             PlannerState::Solved => Mode::Guiding,
@@ -144,13 +193,14 @@ impl OperatorThread {
                 phi: wide(e.phi),
                 area: wide(e.area()),
             });
-        let (force, torque) = match (mode, shared.solution()) {
+        let solution = self.solution.borrow().clone();
+        let (force, torque) = match (mode, solution) {
             (Mode::Guiding, Some(sol)) => guidance(&sol.waypoints, &reading.pose, &self.guidance),
             _ => ([0.0; 3], [0.0; 3]),
         };
         let mut fb = Feedback {
             seq: 0,
-            t: shared.now(),
+            t: self.clock.now(),
             device_seq: 0,
             device_t: 0.0,
             force,

@@ -9,29 +9,17 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crossbeam_channel::{Receiver, RecvTimeoutError};
-use hrrtc_core::Config;
+use crossbeam_channel::{select, Receiver};
 use hrrtc_link::convert::pose_from_config;
 use hrrtc_link::socket::send_frames;
-use hrrtc_proto::{encode_stream, Feedback, RoadmapDelta, StreamMessage, WaypointSource};
+use hrrtc_proto::{encode_stream, RoadmapDelta, StreamMessage};
 
-use crate::shared::Shared;
+use crate::outgoing::Outgoing;
+use crate::shutdown::Shutdown;
+use crate::status::StatusView;
 
-/// What the other threads hand the publisher.
-pub enum Outgoing {
-    /// Boxed: feedback is the largest message and the most frequent.
-    Feedback(Box<Feedback>),
-    /// One delta within the protocol's limits, its nodes still the core's
-    /// configurations: they are converted here, off the planner's thread.
-    Roadmap {
-        first_node: u64,
-        nodes: Vec<Config>,
-        edges: Vec<[u64; 2]>,
-        sources: Vec<WaypointSource>,
-    },
-    /// A message already encoded as its two frames (the path).
-    Encoded([Vec<u8>; 2]),
-}
+/// The longest wait for a message before the status is looked at again.
+const MAX_WAIT: Duration = Duration::from_millis(50);
 
 /// Messages the PUB socket could not take (an error other than a full queue,
 /// which libzmq handles by dropping per subscriber).
@@ -43,8 +31,9 @@ pub struct PublishCounters {
 
 pub struct Publisher {
     pub socket: hrrtc_link::socket::Guarded,
-    pub shared: Arc<Shared>,
+    pub status: Arc<StatusView>,
     pub input: Receiver<Outgoing>,
+    pub shutdown: Shutdown,
     pub status_every: Duration,
     pub counters: Arc<PublishCounters>,
 }
@@ -55,35 +44,45 @@ impl Publisher {
         loop {
             let now = Instant::now();
             if now >= next_status {
-                let status = self.shared.status();
+                let status = self.status.status();
                 self.send(&status);
                 next_status = now + self.status_every;
             }
-            if self.shared.stopping() {
+            if self.shutdown.fired() {
                 break;
             }
             let wait = next_status.saturating_duration_since(Instant::now());
-            match self.input.recv_timeout(wait.min(Duration::from_millis(50))) {
-                Ok(Outgoing::Feedback(f)) => self.send(f.as_ref()),
-                Ok(Outgoing::Roadmap {
-                    first_node,
-                    nodes,
-                    edges,
-                    sources,
-                }) => self.send(&RoadmapDelta {
-                    first_node,
-                    nodes: nodes.iter().map(pose_from_config).collect(),
-                    edges,
-                    sources,
-                }),
-                Ok(Outgoing::Encoded(frames)) => self.send_encoded(&frames),
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => break,
+            select! {
+                recv(self.input) -> m => match m {
+                    Ok(m) => self.publish(m),
+                    Err(_) => break,
+                },
+                // Disconnected when the daemon stops: the loop ends above.
+                recv(self.shutdown.channel()) -> _ => {}
+                default(wait.min(MAX_WAIT)) => {}
             }
         }
         // The final status, so that a watcher sees the end state.
-        let status = self.shared.status();
+        let status = self.status.status();
         self.send(&status);
+    }
+
+    fn publish(&self, m: Outgoing) {
+        match m {
+            Outgoing::Feedback(f) => self.send(f.as_ref()),
+            Outgoing::Roadmap {
+                first_node,
+                nodes,
+                edges,
+                sources,
+            } => self.send(&RoadmapDelta {
+                first_node,
+                nodes: nodes.iter().map(pose_from_config).collect(),
+                edges,
+                sources,
+            }),
+            Outgoing::Encoded(frames) => self.send_encoded(&frames),
+        }
     }
 
     fn send<M: StreamMessage>(&self, m: &M) {

@@ -128,17 +128,33 @@ pub fn scene_info(scene: &Scene, first: u64) -> SceneInfo {
     info
 }
 
+/// Why `get_mesh` names no chunk of the scene.
+#[derive(Debug, PartialEq, Eq, thiserror::Error)]
+pub enum MeshChunkError {
+    #[error("no mesh {mesh}: the scene has {meshes} meshes")]
+    NoMesh { mesh: u64, meshes: usize },
+    #[error("mesh {mesh} has {chunks} chunks, no chunk {chunk}")]
+    NoChunk { mesh: u64, chunks: u64, chunk: u64 },
+}
+
 /// Chunk `chunk` of mesh `mesh`: its triangles re-indexed over the vertices
 /// they use, or why there is no such chunk.
-pub fn mesh_chunk(scene: &Scene, mesh: u64, chunk: u64) -> Result<MeshChunk, String> {
+pub fn mesh_chunk(scene: &Scene, mesh: u64, chunk: u64) -> Result<MeshChunk, MeshChunkError> {
     let all = meshes(scene);
     let m = usize::try_from(mesh)
         .ok()
         .and_then(|i| all.get(i))
-        .ok_or_else(|| format!("no mesh {mesh}: the scene has {} meshes", all.len()))?;
+        .ok_or(MeshChunkError::NoMesh {
+            mesh,
+            meshes: all.len(),
+        })?;
     let chunks = m.triangles.len().div_ceil(MESH_CHUNK_TRIANGLES) as u64;
     if chunk >= chunks {
-        return Err(format!("mesh {mesh} has {chunks} chunks, no chunk {chunk}"));
+        return Err(MeshChunkError::NoChunk {
+            mesh,
+            chunks,
+            chunk,
+        });
     }
     let start = chunk as usize * MESH_CHUNK_TRIANGLES;
     let end = (start + MESH_CHUNK_TRIANGLES).min(m.triangles.len());

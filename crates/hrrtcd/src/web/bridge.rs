@@ -14,9 +14,9 @@ use hrrtc_proto::{ErrorCode, Topic};
 use super::envelope::wrap;
 use super::mailbox::{Kind, Mailbox};
 use super::session::refuse_request;
-use super::Hub;
-use crate::shared::Shared;
-use crate::{DaemonError, Endpoints};
+use super::{GatewayError, Hub};
+use crate::endpoints::Endpoints;
+use crate::shutdown::Shutdown;
 
 /// Device states waiting for the bridge; beyond, the newest are dropped
 /// and counted (the daemon would keep only the newest anyway).
@@ -64,7 +64,7 @@ impl Bridge {
         hub: Arc<Hub>,
         devices: Receiver<Vec<u8>>,
         requests: Receiver<ControlRequest>,
-    ) -> Result<Bridge, DaemonError> {
+    ) -> Result<Bridge, GatewayError> {
         let ctx = zmq::Context::new();
         let sub = socket::connect(&ctx, zmq::SUB, &endpoints.publish, &options(&security))?;
         for topic in [Topic::Feedback, Topic::Status, Topic::Roadmap, Topic::Path] {
@@ -89,8 +89,10 @@ impl Bridge {
         })
     }
 
-    pub fn run(mut self, shared: &Shared) {
-        while !shared.stopping() {
+    pub fn run(mut self, shutdown: &Shutdown) {
+        // The SUB socket's poll is the tick: ZeroMQ cannot wait on the
+        // signal's channel as well.
+        while !shutdown.fired() {
             if socket::readable(&self.sub, Duration::from_millis(2)) {
                 self.relay_stream();
             }

@@ -13,18 +13,16 @@ use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::Semaphore;
 
 use super::{assets, session, Counters, Hub, MAX_CONNECTIONS, SEND_TIMEOUT};
-use crate::shared::Shared;
+use crate::shutdown::Shutdown;
 
 /// The largest request head (request line and headers).
 const MAX_HEAD: usize = 8 * 1024;
 /// How long a client has to send its request head.
 const HEAD_TIMEOUT: Duration = Duration::from_secs(5);
-/// How often the accept loop looks at the daemon's stop flag.
-const STOP_POLL: Duration = Duration::from_millis(100);
 /// The pause after a failed accept.
 const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
 
-pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, shared: Arc<Shared>) {
+pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, mut shutdown: Shutdown) {
     let listener = match TcpListener::from_std(listener) {
         Ok(l) => l,
         Err(e) => {
@@ -34,10 +32,10 @@ pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, shared: Arc<S
     };
     let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
     let mut next_id = 0u64;
-    while !shared.stopping() {
+    loop {
         let accepted = tokio::select! {
             a = listener.accept() => a,
-            () = tokio::time::sleep(STOP_POLL) => continue,
+            () = shutdown.recv() => break,
         };
         let Ok((stream, _peer)) = accepted else {
             // Out of file descriptors, say: try again a little later.

@@ -30,8 +30,8 @@ use std::time::Duration;
 
 use hrrtc_link::guard::Security;
 
-use crate::shared::Shared;
-use crate::{DaemonError, Endpoints};
+use crate::endpoints::Endpoints;
+use crate::shutdown::Shutdown;
 use mailbox::Mailbox;
 
 /// WebSocket clients at once; more are answered 503.
@@ -109,29 +109,44 @@ pub(crate) struct Hub {
     pub places: Arc<tokio::sync::Semaphore>,
 }
 
-/// A running gateway: its address, and its threads to join.
-pub struct Gateway {
+/// Why the gateway cannot start.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum GatewayError {
+    #[error("--web {listen}: cannot listen: {why}")]
+    Listen {
+        listen: SocketAddr,
+        why: std::io::Error,
+    },
+    #[error(transparent)]
+    Io(std::io::Error),
+    #[error(transparent)]
+    Link(#[from] hrrtc_link::LinkError),
+}
+
+/// A gateway bound and connected to the daemon's sockets, its threads not
+/// started yet: whatever can fail but starting a thread has been done.
+pub(crate) struct Gateway {
     pub address: SocketAddr,
-    threads: Vec<JoinHandle<()>>,
+    listener: std::net::TcpListener,
+    hub: Arc<Hub>,
+    bridge: bridge::Bridge,
 }
 
 impl Gateway {
-    /// Binds `config.listen` and starts the gateway's two threads; they stop
-    /// with the daemon.
-    pub(crate) fn start(
+    /// Binds `config.listen` and connects the bridge to `endpoints`.
+    pub fn bind(
         config: &WebConfig,
         endpoints: &Endpoints,
         security: Security,
-        shared: Arc<Shared>,
         counters: Arc<Counters>,
-    ) -> Result<Gateway, DaemonError> {
-        let listener = std::net::TcpListener::bind(config.listen).map_err(|e| {
-            DaemonError::Config(format!("--web {}: cannot listen: {e}", config.listen))
-        })?;
-        listener
-            .set_nonblocking(true)
-            .map_err(DaemonError::Thread)?;
-        let address = listener.local_addr().map_err(DaemonError::Thread)?;
+    ) -> Result<Gateway, GatewayError> {
+        let listener =
+            std::net::TcpListener::bind(config.listen).map_err(|why| GatewayError::Listen {
+                listen: config.listen,
+                why,
+            })?;
+        listener.set_nonblocking(true).map_err(GatewayError::Io)?;
+        let address = listener.local_addr().map_err(GatewayError::Io)?;
         if !config.three.join(assets::THREE_MODULE).is_file() {
             tracing::warn!(
                 dir = %config.three.display(),
@@ -150,12 +165,6 @@ impl Gateway {
             listen: address,
             places: Arc::new(tokio::sync::Semaphore::new(MAX_CLIENTS)),
         });
-        let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
-            std::thread::Builder::new()
-                .name(name.into())
-                .spawn(f)
-                .map_err(DaemonError::Thread)
-        };
         let bridge = bridge::Bridge::connect(
             endpoints,
             security,
@@ -163,27 +172,40 @@ impl Gateway {
             device_states,
             control_requests,
         )?;
-        let mut threads = Vec::new();
-        {
-            let shared = shared.clone();
-            threads.push(spawn(
-                "hrrtcd-web-bridge",
-                Box::new(move || bridge.run(&shared)),
-            )?);
-        }
-        let runtime = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .map_err(DaemonError::Thread)?;
-        threads.push(spawn(
-            "hrrtcd-web",
-            Box::new(move || runtime.block_on(http::serve(listener, hub, shared))),
-        )?);
-        tracing::info!(url = %format!("http://{address}/"), "web gateway listening");
-        Ok(Gateway { address, threads })
+        Ok(Gateway {
+            address,
+            listener,
+            hub,
+            bridge,
+        })
     }
 
-    pub fn into_threads(self) -> Vec<JoinHandle<()>> {
-        self.threads
+    /// Starts the gateway's two threads, the bridge and the tokio runtime
+    /// of the HTTP side; they end when `shutdown` fires.
+    pub fn spawn(self, shutdown: &Shutdown) -> std::io::Result<Vec<JoinHandle<()>>> {
+        let Gateway {
+            address,
+            listener,
+            hub,
+            bridge,
+        } = self;
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()?;
+        let mut threads = Vec::new();
+        let stop = shutdown.clone();
+        threads.push(
+            std::thread::Builder::new()
+                .name("hrrtcd-web-bridge".into())
+                .spawn(move || bridge.run(&stop))?,
+        );
+        let stop = shutdown.clone();
+        threads.push(
+            std::thread::Builder::new()
+                .name("hrrtcd-web".into())
+                .spawn(move || runtime.block_on(http::serve(listener, hub, stop)))?,
+        );
+        tracing::info!(url = %format!("http://{address}/"), "web gateway listening");
+        Ok(threads)
     }
 }

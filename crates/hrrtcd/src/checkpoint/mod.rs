@@ -13,19 +13,19 @@
 //!
 //! The file: `HRRTC-CK`, a format number (u32, big-endian), the payload's
 //! length and FNV-1a 64 hash (u64 each), then the payload in MessagePack.
+//! This module is the file; [`writer`] is the thread that writes it.
+
+mod writer;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Duration;
 
-use crossbeam_channel::{Receiver, Sender, TrySendError};
 use hrrtc_core::contact::SourceCounters;
 use hrrtc_core::planner::{SavedRoadmap, StoredConfig};
 use hrrtc_proto::PlannerState;
 use serde::{Deserialize, Serialize};
 
-use crate::config::PlannerParams;
+use crate::params::PlannerParams;
+pub use writer::{spawn, Checkpointer, Growth, Update};
 
 const MAGIC: &[u8; 8] = b"HRRTC-CK";
 // 2: node sources.
@@ -79,12 +79,33 @@ pub enum CheckpointError {
         source: std::io::Error,
     },
     #[error("checkpoint {path} is not a checkpoint of this hrrtcd: {why}")]
-    Format { path: PathBuf, why: String },
+    Format { path: PathBuf, why: FormatError },
     #[error("cannot write checkpoint {path}: {source}")]
     Write {
         path: PathBuf,
         source: std::io::Error,
     },
+}
+
+/// Why bytes are not a checkpoint this hrrtcd reads.
+#[derive(Debug, thiserror::Error)]
+pub enum FormatError {
+    #[error("no checkpoint header")]
+    NoHeader,
+    #[error("format {found}, this hrrtcd reads {FORMAT}")]
+    Format { found: u64 },
+    #[error("{payload} payload bytes, the header says {header}")]
+    Length { payload: usize, header: u64 },
+    #[error("the payload does not match its hash")]
+    Hash,
+    #[error("undecodable payload: {0}")]
+    Undecodable(rmp_serde::decode::Error),
+    #[error("elapsed_s {0} is not a planning time")]
+    Elapsed(f64),
+    #[error("one node source per node expected")]
+    Sources,
+    #[error("the saved solution is not a path")]
+    Solution,
 }
 
 /// FNV-1a, 64 bits: a cheap check that the payload is the one written, not
@@ -96,11 +117,6 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
-}
-
-/// The digest of the scene file at `path`, as [`RunHeader::scene_digest`].
-pub fn scene_digest(path: &Path) -> std::io::Result<u64> {
-    hrrtc_core::files::read_regular(path, hrrtc_core::files::MAX_SCENE_BYTES).map(|b| fnv1a(&b))
 }
 
 impl Checkpoint {
@@ -132,9 +148,9 @@ impl Checkpoint {
         out
     }
 
-    pub fn from_bytes(bytes: &[u8]) -> Result<Checkpoint, String> {
+    pub fn from_bytes(bytes: &[u8]) -> Result<Checkpoint, FormatError> {
         if bytes.len() < HEADER || &bytes[..8] != MAGIC {
-            return Err("no checkpoint header".into());
+            return Err(FormatError::NoHeader);
         }
         let word = |at: usize, n: usize| {
             bytes[at..at + n]
@@ -143,21 +159,20 @@ impl Checkpoint {
         };
         let format = word(8, 4);
         if format != u64::from(FORMAT) {
-            return Err(format!("format {format}, this hrrtcd reads {FORMAT}"));
+            return Err(FormatError::Format { found: format });
         }
         let (len, hash) = (word(12, 8), word(20, 8));
         let payload = &bytes[HEADER..];
         if payload.len() as u64 != len {
-            return Err(format!(
-                "{} payload bytes, the header says {len}",
-                payload.len()
-            ));
+            return Err(FormatError::Length {
+                payload: payload.len(),
+                header: len,
+            });
         }
         if fnv1a(payload) != hash {
-            return Err("the payload does not match its hash".into());
+            return Err(FormatError::Hash);
         }
-        let c: Checkpoint =
-            rmp_serde::from_slice(payload).map_err(|e| format!("undecodable payload: {e}"))?;
+        let c: Checkpoint = rmp_serde::from_slice(payload).map_err(FormatError::Undecodable)?;
         c.check()?;
         Ok(c)
     }
@@ -165,15 +180,12 @@ impl Checkpoint {
     /// What the hash cannot vouch for (it is no defence against whoever can
     /// write the file): numbers and lengths a resume relies on. The roadmap
     /// itself is checked when it is put back.
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), FormatError> {
         if !(self.elapsed_s.is_finite() && (0.0..=1.0e9).contains(&self.elapsed_s)) {
-            return Err(format!(
-                "elapsed_s {} is not a planning time",
-                self.elapsed_s
-            ));
+            return Err(FormatError::Elapsed(self.elapsed_s));
         }
         if self.roadmap.sources.len() != self.roadmap.nodes.len() {
-            return Err("one node source per node expected".into());
+            return Err(FormatError::Sources);
         }
         if let Some(s) = &self.solution {
             let valid = s
@@ -187,7 +199,7 @@ impl Checkpoint {
                 || !finite(s.length)
                 || !finite(s.time_s)
             {
-                return Err("the saved solution is not a path".into());
+                return Err(FormatError::Solution);
             }
         }
         Ok(())
@@ -212,216 +224,6 @@ impl Checkpoint {
                 path: path.to_owned(),
                 why,
             })
-    }
-}
-
-/// What a run gained since the last hand-over, and its state now.
-pub struct Growth {
-    pub run_id: u64,
-    pub header: RunHeader,
-    /// Nodes from `first_node` on and edges from `first_edge` on (both 0 for
-    /// a run the thread has not seen).
-    pub first_node: usize,
-    pub nodes: Vec<StoredConfig>,
-    pub first_edge: usize,
-    pub edges: Vec<(u32, u32)>,
-    /// The sources of `nodes`.
-    pub sources: Vec<hrrtc_core::roadmap::NodeSource>,
-    pub iterations: u64,
-    pub collision_checks: u64,
-    pub state: PlannerState,
-    pub elapsed_s: f64,
-    pub counters: SourceCounters,
-    pub solution: Option<SavedSolution>,
-}
-
-/// What the planner hands to the checkpoint thread.
-pub enum Update {
-    Grow(Box<Growth>),
-    /// No run any more (reset, or a new scene not started): the checkpoint
-    /// is removed.
-    Clear,
-}
-
-/// The planner's side: hands updates over without ever waiting.
-#[derive(Clone)]
-pub struct Checkpointer {
-    tx: Sender<Update>,
-    pub every: Duration,
-    /// Set by the thread when its copy is lost (an update that did not
-    /// continue it): the planner then hands the whole run over again.
-    resend: Arc<AtomicBool>,
-}
-
-impl Checkpointer {
-    /// Whether the thread needs the whole run again; asking clears it.
-    pub fn take_resend(&self) -> bool {
-        self.resend.swap(false, Ordering::AcqRel)
-    }
-
-    /// Whether the update was taken; when not, the caller offers it again
-    /// later, with whatever has been added since.
-    pub fn offer(&self, u: Update) -> bool {
-        match self.tx.try_send(u) {
-            Ok(()) => true,
-            Err(TrySendError::Full(_)) => false,
-            // The thread has stopped: nothing will take updates any more.
-            Err(TrySendError::Disconnected(_)) => true,
-        }
-    }
-}
-
-/// The checkpoint thread's state: a copy of the run.
-struct Copy {
-    run_id: u64,
-    checkpoint: Checkpoint,
-}
-
-/// Starts the checkpoint thread writing to `path`; it ends when every
-/// [`Checkpointer`] is dropped, after writing what it was last given.
-pub fn spawn(
-    path: PathBuf,
-    every: Duration,
-    resumed: Option<(u64, Checkpoint)>,
-) -> std::io::Result<(Checkpointer, std::thread::JoinHandle<()>)> {
-    // Room for one update being written and one waiting.
-    let (tx, rx) = crossbeam_channel::bounded(1);
-    let resend = Arc::new(AtomicBool::new(false));
-    let flag = resend.clone();
-    let thread = std::thread::Builder::new()
-        .name("hrrtcd-checkpoint".into())
-        .spawn(move || run(path, rx, resumed, flag))?;
-    Ok((Checkpointer { tx, every, resend }, thread))
-}
-
-/// Removes the temporary files that writes cut short by a crash left
-/// beside `path` (`.NAME.PID.tmp`, see `hrrtc_core::files::write_atomic`).
-fn remove_stray_temporaries(path: &Path) {
-    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
-        return;
-    };
-    let dir = if dir.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        dir
-    };
-    let prefix = format!(".{}.", name.to_string_lossy());
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let n = e.file_name();
-        let n = n.to_string_lossy();
-        let stray = n.starts_with(&prefix)
-            && n.ends_with(".tmp")
-            && e.file_type().is_ok_and(|t| t.is_file());
-        if stray && std::fs::remove_file(e.path()).is_ok() {
-            tracing::info!(file = %e.path().display(), "removed a checkpoint a crash left unfinished");
-        }
-    }
-}
-
-fn run(
-    path: PathBuf,
-    rx: Receiver<Update>,
-    resumed: Option<(u64, Checkpoint)>,
-    resend: Arc<AtomicBool>,
-) {
-    remove_stray_temporaries(&path);
-    let mut copy = resumed.map(|(run_id, checkpoint)| Copy { run_id, checkpoint });
-    while let Ok(update) = rx.recv() {
-        match update {
-            Update::Clear => {
-                copy = None;
-                match std::fs::remove_file(&path) {
-                    Ok(()) => tracing::info!(path = %path.display(), "checkpoint removed (no run)"),
-                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                    Err(e) => {
-                        tracing::warn!(path = %path.display(), "cannot remove checkpoint: {e}")
-                    }
-                }
-            }
-            Update::Grow(growth) => {
-                let Growth {
-                    run_id,
-                    header,
-                    first_node,
-                    nodes,
-                    first_edge,
-                    edges,
-                    sources,
-                    iterations,
-                    collision_checks,
-                    state,
-                    elapsed_s,
-                    counters,
-                    solution,
-                } = *growth;
-                let c = match &mut copy {
-                    Some(c) if c.run_id == run_id => c,
-                    _ => {
-                        if first_node != 0 || first_edge != 0 {
-                            tracing::error!(
-                                "checkpoint: an update continues a run this thread has not seen; asking for all of it"
-                            );
-                            copy = None;
-                            resend.store(true, Ordering::Release);
-                            continue;
-                        }
-                        copy.insert(Copy {
-                            run_id,
-                            checkpoint: Checkpoint {
-                                run: header.clone(),
-                                state,
-                                elapsed_s,
-                                counters,
-                                roadmap: SavedRoadmap::default(),
-                                solution: None,
-                            },
-                        })
-                    }
-                };
-                let r = &mut c.checkpoint.roadmap;
-                if first_node != r.nodes.len() || first_edge != r.edges.len() {
-                    tracing::error!(
-                        first_node,
-                        have = r.nodes.len(),
-                        "checkpoint: an update does not continue the copy; asking for all of it"
-                    );
-                    copy = None;
-                    resend.store(true, Ordering::Release);
-                    continue;
-                }
-                r.nodes.extend(nodes);
-                r.edges.extend(edges);
-                r.sources.extend(sources);
-                r.iterations = iterations;
-                r.collision_checks = collision_checks;
-                let k = &mut c.checkpoint;
-                k.run = header;
-                k.state = state;
-                k.elapsed_s = elapsed_s;
-                k.counters = counters;
-                k.solution = solution;
-                let started = std::time::Instant::now();
-                let bytes = k.to_bytes();
-                match hrrtc_core::files::write_atomic(&path, &bytes) {
-                    Ok(()) => tracing::debug!(
-                        nodes = k.roadmap.nodes.len(),
-                        bytes = bytes.len(),
-                        ms = started.elapsed().as_secs_f64() * 1e3,
-                        "checkpoint written"
-                    ),
-                    Err(source) => tracing::warn!(
-                        "{}",
-                        CheckpointError::Write {
-                            path: path.clone(),
-                            source
-                        }
-                    ),
-                }
-            }
-        }
     }
 }
 
@@ -467,11 +269,13 @@ mod tests {
         flipped[last] ^= 1;
         assert!(Checkpoint::from_bytes(&flipped)
             .unwrap_err()
+            .to_string()
             .contains("hash"));
         let mut later = bytes;
         later[11] = 9;
         assert!(Checkpoint::from_bytes(&later)
             .unwrap_err()
+            .to_string()
             .contains("format"));
         // The hash is easy to forge: what a resume relies on is checked.
         for broken in [

@@ -1,0 +1,163 @@
+//! What the planner reports about every status period: its counters for
+//! the status (on its board), and the roadmap's nodes and edges not yet
+//! sent, offered to the publisher without blocking: at most four deltas per
+//! period, each within the protocol's per-message limits, so the stream
+//! stays under 80 messages a second whatever the planner's speed, and a
+//! roadmap that grows faster than that carries (20,480 nodes a second) is
+//! sent over the following periods, in order.
+
+use hrrtc_core::planner::Planner as _;
+use std::time::Instant;
+
+use hrrtc_core::contact::SourceCounters;
+use hrrtc_link::convert::waypoint_source;
+use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
+use hrrtc_proto::{SourceCounts, Sources, Status};
+
+use super::{PlannerThread, State};
+use crate::outgoing::Outgoing;
+
+/// The most roadmap deltas sent in one period.
+const DELTAS_PER_REPORT: usize = 4;
+
+impl PlannerThread {
+    /// Whether the roadmap has reached the node cap.
+    pub(super) fn full(&self, s: &State) -> bool {
+        s.run
+            .as_ref()
+            .is_some_and(|r| r.planner.base().stats().nodes >= self.max_nodes)
+    }
+
+    /// Publishes the counters for the status.
+    pub(super) fn snapshot(&self, s: &mut State) {
+        let full = self.full(s);
+        let Some(run) = &mut s.run else { return };
+        let base = run.planner.base();
+        let stats = base.stats();
+        let mut counters = run.carried;
+        counters += *run.planner.counters();
+        let now = Instant::now();
+        let (mark, mark_iterations) = s.rate_mark;
+        let dt = now.duration_since(mark).as_secs_f64();
+        let rate = if dt > 0.0 {
+            stats.iterations.saturating_sub(mark_iterations) as f64 / dt
+        } else {
+            0.0
+        };
+        s.rate_mark = (now, stats.iterations);
+        // The planner's fields of the status; the status view adds the rest.
+        self.board.set_counters(Status {
+            iterations: stats.iterations,
+            iterations_per_s: rate,
+            nodes: stats.nodes as u64,
+            // Undirected, as the deltas carry them.
+            edges: base.roadmap.edges().len() as u64,
+            components: stats.components as u64,
+            collision_checks: stats.collision_checks,
+            sources: sources(&counters),
+            elapsed_s: run.elapsed().as_secs_f64(),
+            roadmap_full: full,
+            ..Status::default()
+        });
+    }
+
+    /// Offers up to [`DELTAS_PER_REPORT`] deltas of what the roadmap gained
+    /// since the last one sent, each at most a message's worth of nodes and
+    /// the edges, in the order they were made, whose ends have been sent.
+    pub(super) fn send_deltas(&self, s: &mut State) {
+        for _ in 0..DELTAS_PER_REPORT {
+            if !self.send_delta(s) {
+                return;
+            }
+        }
+    }
+
+    /// Offers the next delta; whether one went out.
+    fn send_delta(&self, s: &mut State) -> bool {
+        let Some(run) = &mut s.run else { return false };
+        let roadmap = &run.planner.base().roadmap;
+        let (nodes, edges) = (roadmap.nodes(), roadmap.edges());
+        let (nodes_end, edges_end) = delta_ends(nodes.len(), edges, run.nodes_sent, run.edges_sent);
+        if run.nodes_sent == nodes_end && run.edges_sent == edges_end {
+            return false;
+        }
+        let delta = Outgoing::Roadmap {
+            first_node: run.nodes_sent as u64,
+            nodes: nodes[run.nodes_sent..nodes_end]
+                .iter()
+                .map(|n| n.config)
+                .collect(),
+            sources: nodes[run.nodes_sent..nodes_end]
+                .iter()
+                .map(|n| waypoint_source(n.source))
+                .collect(),
+            edges: edges[run.edges_sent..edges_end]
+                .iter()
+                .map(|&(a, b)| [a as u64, b as u64])
+                .collect(),
+        };
+        let sent = self.offer(delta);
+        if sent {
+            run.nodes_sent = nodes_end;
+            run.edges_sent = edges_end;
+        }
+        sent
+    }
+}
+
+/// Where the next delta ends, given what was sent: at most a message's
+/// worth of the nodes not yet sent, and the edges not yet sent, in the order
+/// they were made, up to the first that reaches past those nodes.
+fn delta_ends(
+    nodes: usize,
+    edges: &[(usize, usize)],
+    nodes_sent: usize,
+    edges_sent: usize,
+) -> (usize, usize) {
+    let nodes_end = nodes.min(nodes_sent + MAX_DELTA_NODES);
+    let edges_end = edges_sent
+        + edges[edges_sent..]
+            .iter()
+            .take(MAX_DELTA_EDGES)
+            .take_while(|&&(a, b)| a < nodes_end && b < nodes_end)
+            .count();
+    (nodes_end, edges_end)
+}
+
+fn sources(c: &SourceCounters) -> Sources {
+    let one = |s: &hrrtc_core::contact::SourceCounter| SourceCounts {
+        drawn: s.drawn,
+        accepted: s.accepted,
+        rejected: s.rejected,
+    };
+    Sources {
+        random: one(&c.random),
+        operator: one(&c.operator),
+        contact: one(&c.contact),
+        unchanged: c.operator_unchanged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deltas_cover_a_fast_roadmap_in_order_within_the_limits() {
+        // 3000 nodes, each joined to an earlier one as the planner joins
+        // them, and a few more edges between old nodes.
+        let nodes = 3000;
+        let mut edges: Vec<(usize, usize)> = (1..nodes).map(|n| (n, n / 2)).collect();
+        edges.extend((0..500).map(|k| (k, k + 1)));
+        let (mut nodes_sent, mut edges_sent, mut deltas) = (0, 0, 0);
+        while (nodes_sent, edges_sent) != (nodes, edges.len()) {
+            let (n, e) = delta_ends(nodes, &edges, nodes_sent, edges_sent);
+            assert!(n - nodes_sent <= MAX_DELTA_NODES && e - edges_sent <= MAX_DELTA_EDGES);
+            assert!((n, e) != (nodes_sent, edges_sent), "no progress");
+            assert!(edges[edges_sent..e].iter().all(|&(a, b)| a < n && b < n));
+            (nodes_sent, edges_sent, deltas) = (n, e, deltas + 1);
+        }
+        // 3000 nodes need 12 deltas of 256; 3499 edges fit alongside.
+        assert_eq!(deltas, 12);
+    }
+}

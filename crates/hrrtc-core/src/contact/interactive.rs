@@ -25,7 +25,7 @@ use crate::planner::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings,
 use crate::rng::Rng;
 use crate::roadmap::NodeSource;
 use crate::{Config, Real};
-pub use hrrtc_params::Alpha;
+pub use hrrtc_params::{Alpha, ParamError};
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct InteractiveSettings {

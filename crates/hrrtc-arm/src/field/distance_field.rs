@@ -46,9 +46,8 @@ use hrrtc_core::Real;
 pub const BRICK: usize = 8;
 const NODES: usize = BRICK + 1;
 const BRICK_VALUES: usize = NODES * NODES * NODES;
-/// The cell size [`DistanceField::for_world`] uses (metres): four cells
-/// across the 1 cm plates of the paper's scenes.
-pub const DEFAULT_CELL: Real = 0.0025;
+/// The cell size [`DistanceField::for_world`] uses.
+pub use super::DEFAULT_CELL;
 /// A build that would need more than this many bytes is refused.
 pub const MAX_BYTES: usize = 400 << 20;
 

@@ -9,7 +9,7 @@ use hrrtc_core::geometry::collision::CollisionWorld;
 use hrrtc_core::na::Point3;
 use hrrtc_core::Real;
 
-use super::distance_field::DEFAULT_CELL;
+use super::DEFAULT_CELL;
 
 /// Half-thickness given to open meshes (metres): one cell of
 /// [`DEFAULT_CELL`].

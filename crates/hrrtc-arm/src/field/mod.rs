@@ -15,3 +15,10 @@ pub mod exact_distance;
 pub mod point_shell;
 pub mod shell_contacts;
 pub mod union_boundary;
+
+use hrrtc_core::Real;
+
+/// The cell size the arm's field is built with (metres): four cells across
+/// the 1 cm plates of the paper's scenes. Here, above the field and the
+/// exact distance that both size themselves by it.
+pub const DEFAULT_CELL: Real = 0.0025;

@@ -5,8 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::reply::Reply;
-use crate::codec::{clip, DecodeError};
+use crate::codec::DecodeError;
 
 /// A structured error: a code to act on and a message for a person.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,11 +78,6 @@ impl Rejection {
             | DecodeError::UnknownTopic { .. } => ErrorCode::BadRequest,
         };
         Rejection { id, code, cause }
-    }
-
-    /// The error reply to send; it always encodes.
-    pub fn reply(&self) -> Reply {
-        Reply::error(self.id, self.code, clip(&self.cause.to_string(), 240))
     }
 }
 

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::error::{ErrorCode, ReplyError};
+use super::error::{ErrorCode, Rejection, ReplyError};
 use super::hello::{validate_hello_info, HelloInfo};
 use super::params::{validate_param_values, ParamValues};
 use crate::codec::{clip, from_body, wire::Wire, DecodeError, Head, Loose, Message};
@@ -231,4 +231,12 @@ impl Message for Reply {
 fn in_result(mut e: Invalid) -> Invalid {
     e.field = format!("result.{}", e.field);
     e
+}
+
+impl Rejection {
+    /// The error reply to send; it always encodes. Here rather than beside
+    /// `Rejection`, so that replies depend on errors and not both ways.
+    pub fn reply(&self) -> Reply {
+        Reply::error(self.id, self.code, clip(&self.cause.to_string(), 240))
+    }
 }

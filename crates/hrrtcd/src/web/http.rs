@@ -1,9 +1,10 @@
-//! The gateway's HTTP side: a request head read within limits (size, time),
-//! then either a file of the page or the upgrade to a WebSocket. One request
-//! per connection; anything else is answered with its status code and
-//! counted as refused.
+//! The gateway's HTTP side: a request head read within limits (size, time)
+//! and parsed by `httparse`, then either a file of the page or the upgrade
+//! to a WebSocket, which `tokio-tungstenite` answers once the gateway's own
+//! rules let it (this gateway's host, a page of its origin, a free place).
+//! One request per connection; anything else is answered with its status
+//! code and counted as refused.
 
-use std::collections::HashMap;
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
 use std::time::Duration;
@@ -11,7 +12,11 @@ use std::time::Duration;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::Semaphore;
+use tokio_tungstenite::tungstenite::handshake::server::{ErrorResponse, Request, Response};
+use tokio_tungstenite::tungstenite::http::StatusCode;
+use tokio_tungstenite::tungstenite::Error;
 
+use super::replay::Replay;
 use super::{assets, session, Counters, Hub, MAX_CONNECTIONS, SEND_TIMEOUT};
 use crate::shutdown::Shutdown;
 
@@ -60,13 +65,20 @@ pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, mut shutdown:
 struct Head {
     method: String,
     path: String,
-    /// Header names in lower case.
-    headers: HashMap<String, String>,
+    /// Names in lower case, in the order sent.
+    headers: Vec<(String, String)>,
+    /// Its length in bytes.
+    len: usize,
 }
 
 impl Head {
+    /// The last value of header `name` (lower case).
     fn header(&self, name: &str) -> Option<&str> {
-        self.headers.get(name).map(String::as_str)
+        self.headers
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
     }
 
     fn has_token(&self, name: &str, token: &str) -> bool {
@@ -83,11 +95,12 @@ enum NoHead {
     Bad,
 }
 
-/// Reads up to the end of the head; returns it and what came after it.
+/// Reads up to the end of the head; returns it and every byte read (the
+/// head and what came after it).
 async fn read_head(stream: &mut TcpStream) -> Result<(Head, Vec<u8>), NoHead> {
     let mut buf = Vec::with_capacity(1024);
     let mut chunk = [0u8; 1024];
-    let end = loop {
+    loop {
         let n = stream.read(&mut chunk).await.map_err(|_| NoHead::Bad)?;
         if n == 0 {
             return Err(if buf.is_empty() {
@@ -96,39 +109,44 @@ async fn read_head(stream: &mut TcpStream) -> Result<(Head, Vec<u8>), NoHead> {
                 NoHead::Bad
             });
         }
+        let from = buf.len().saturating_sub(2);
         buf.extend_from_slice(&chunk[..n]);
-        match buf.windows(4).position(|w| w == b"\r\n\r\n") {
-            Some(i) if i + 4 <= MAX_HEAD => break i,
-            Some(_) => return Err(NoHead::Bad),
-            None if buf.len() >= MAX_HEAD => return Err(NoHead::Bad),
-            None => {}
+        // Parsed once a blank line has come (a client that sends a byte at
+        // a time is not parsed a byte at a time).
+        let blank = |w: &[u8]| w.starts_with(b"\n\n") || w == b"\n\r\n";
+        let ended = buf[from..].windows(3).any(blank) || buf.ends_with(b"\n\n");
+        match ended.then(|| parse_head(&buf)) {
+            Some(Ok(Some(head))) if head.len <= MAX_HEAD => return Ok((head, buf)),
+            Some(Ok(None)) | None if buf.len() < MAX_HEAD => {}
+            _ => return Err(NoHead::Bad),
         }
-    };
-    parse_head(&buf, end).ok_or(NoHead::Bad)
+    }
 }
 
-fn parse_head(buf: &[u8], end: usize) -> Option<(Head, Vec<u8>)> {
-    let text = std::str::from_utf8(&buf[..end]).ok()?;
-    let mut lines = text.split("\r\n");
-    let mut request = lines.next()?.split(' ');
-    let (method, path, version) = (request.next()?, request.next()?, request.next()?);
-    if !version.starts_with("HTTP/1.") || request.next().is_some() {
-        return None;
+/// The head at the start of `buf`; `None` while it is incomplete.
+fn parse_head(buf: &[u8]) -> Result<Option<Head>, httparse::Error> {
+    // Room for as many headers as the largest head can hold ("a:" and a
+    // line end each), so that httparse adds no limit of its own.
+    let mut headers = vec![httparse::EMPTY_HEADER; MAX_HEAD / 4];
+    let mut request = httparse::Request::new(&mut headers);
+    let httparse::Status::Complete(len) = request.parse(buf)? else {
+        return Ok(None);
+    };
+    // The head is text, as the gateway has always required.
+    if std::str::from_utf8(&buf[..len]).is_err() {
+        return Err(httparse::Error::Token);
     }
-    let mut headers = HashMap::new();
-    for line in lines {
-        let (name, value) = line.split_once(':')?;
-        headers.insert(name.trim().to_ascii_lowercase(), value.trim().to_string());
-    }
-    let rest = buf[end + 4..].to_vec();
-    Some((
-        Head {
-            method: method.to_string(),
-            path: path.to_string(),
-            headers,
-        },
-        rest,
-    ))
+    let value = |v: &[u8]| String::from_utf8_lossy(v).trim().to_string();
+    Ok(Some(Head {
+        method: request.method.unwrap_or_default().to_string(),
+        path: request.path.unwrap_or_default().to_string(),
+        headers: request
+            .headers
+            .iter()
+            .map(|h| (h.name.to_ascii_lowercase(), value(h.value)))
+            .collect(),
+        len,
+    }))
 }
 
 /// Sends a response and closes; a client that does not take it within
@@ -158,7 +176,7 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, id: u64) {
         Counters::add(&hub.counters.refused);
         return;
     };
-    let (head, rest) = match head {
+    let (head, read) = match head {
         Ok(h) => h,
         Err(NoHead::Nothing) => return,
         Err(NoHead::Bad) => {
@@ -175,7 +193,7 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, id: u64) {
         // `?streams=none`: a client that only sends (the page's device
         // worker) gets its replies and no stream.
         let streams = query != "streams=none";
-        return upgrade(stream, head, rest, hub, id, streams).await;
+        return upgrade(stream, head, read, hub, id, streams).await;
     }
     match assets::lookup(path, &hub.three) {
         Some((content_type, body)) => respond(&mut stream, "200 OK", content_type, &body).await,
@@ -219,46 +237,79 @@ fn own_host(host: &str, listen: SocketAddr) -> bool {
 async fn upgrade(
     mut stream: TcpStream,
     head: Head,
-    rest: Vec<u8>,
+    read: Vec<u8>,
     hub: Arc<Hub>,
     id: u64,
     streams: bool,
 ) {
-    let key = head.header("sec-websocket-key");
+    // Answered here: tungstenite closes such a request without a word.
     let websocket = head.has_token("connection", "upgrade")
         && head.has_token("upgrade", "websocket")
-        && head.header("sec-websocket-version") == Some("13");
-    let (Some(key), true) = (key, websocket) else {
+        && head.header("sec-websocket-version") == Some("13")
+        && head.header("sec-websocket-key").is_some();
+    if !websocket {
         let why = "not a WebSocket upgrade\n";
         return refuse(&mut stream, &hub.counters, "400 Bad Request", why).await;
-    };
-    let host = head.header("host").unwrap_or("");
-    if !own_host(host, hub.listen) {
-        let why = "not this gateway's host\n";
-        return refuse(&mut stream, &hub.counters, "403 Forbidden", why).await;
     }
-    // Browsers always send Origin; a program that sends none is no page.
-    if let Some(origin) = head.header("origin") {
-        if origin.strip_prefix("http://") != Some(host) {
-            let why = "a page of another origin\n";
-            return refuse(&mut stream, &hub.counters, "403 Forbidden", why).await;
+    let mut place = None;
+    let rules = |_: &Request, response: Response| {
+        let refusal = if !own_host(head.header("host").unwrap_or(""), hub.listen) {
+            (StatusCode::FORBIDDEN, "not this gateway's host\n")
+        } else if !own_origin(&head) {
+            (StatusCode::FORBIDDEN, "a page of another origin\n")
+        } else {
+            // The client's place is taken before any await, so the cap
+            // holds however many upgrades arrive at once.
+            match hub.places.clone().try_acquire_owned() {
+                Ok(p) => {
+                    place = Some(p);
+                    return Ok(response);
+                }
+                Err(_) => (StatusCode::SERVICE_UNAVAILABLE, "too many clients\n"),
+            }
+        };
+        Counters::add(&hub.counters.refused);
+        Err(refusal_response(refusal.0, refusal.1))
+    };
+    let replay = Replay::new(stream, read, head.len);
+    let handshake =
+        tokio_tungstenite::accept_hdr_async_with_config(replay, rules, Some(session::config()));
+    let ws = match tokio::time::timeout(SEND_TIMEOUT, handshake).await {
+        Ok(Ok(ws)) => ws,
+        // Refused by the rules (counted), or the client gone.
+        Ok(Err(Error::Http(_) | Error::Io(_) | Error::ConnectionClosed)) => return,
+        // Refused by tungstenite's own checks (a key that is not 16 bytes
+        // in base64, HTTP/1.0), or a client that does not take the answer.
+        Ok(Err(_)) | Err(_) => return Counters::add(&hub.counters.refused),
+    };
+    let Some(place) = place else { return };
+    session::run(ws, hub, id, streams, place).await;
+}
+
+/// Browsers always send Origin; a program that sends none is no page.
+fn own_origin(head: &Head) -> bool {
+    let host = head.header("host").unwrap_or("");
+    head.header("origin")
+        .is_none_or(|origin| origin.strip_prefix("http://") == Some(host))
+}
+
+/// A refusal of the upgrade, as [`respond`] writes one.
+fn refusal_response(status: StatusCode, why: &str) -> ErrorResponse {
+    let mut r = ErrorResponse::new(Some(why.to_string()));
+    *r.status_mut() = status;
+    let headers = r.headers_mut();
+    for (name, value) in [
+        ("Content-Type", "text/plain; charset=utf-8".to_string()),
+        ("Content-Length", why.len().to_string()),
+        ("Cache-Control", "no-cache".to_string()),
+        ("X-Content-Type-Options", "nosniff".to_string()),
+        ("Connection", "close".to_string()),
+    ] {
+        if let Ok(v) = value.parse() {
+            headers.insert(name, v);
         }
     }
-    // The client's place is taken before any await, so the cap holds
-    // however many upgrades arrive at once.
-    let Ok(place) = hub.places.clone().try_acquire_owned() else {
-        let why = "too many clients\n";
-        return refuse(&mut stream, &hub.counters, "503 Service Unavailable", why).await;
-    };
-    let accept = tokio_tungstenite::tungstenite::handshake::derive_accept_key(key.as_bytes());
-    let response = format!(
-        "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
-         Sec-WebSocket-Accept: {accept}\r\n\r\n"
-    );
-    if stream.write_all(response.as_bytes()).await.is_err() {
-        return;
-    }
-    session::run(stream, rest, hub, id, streams, place).await;
+    r
 }
 
 #[cfg(test)]

@@ -7,7 +7,8 @@
 //! relays between them and the browsers. The HTTP side runs as tokio tasks
 //! on one runtime thread (`hrrtcd-web`):
 //! - [`http`]: reads a request head, within limits, and answers it: the
-//!   page's files ([`assets`]) or the upgrade to a WebSocket;
+//!   page's files ([`assets`]) or the upgrade to a WebSocket (the bytes
+//!   already read handed on by [`replay`]);
 //! - [`session`]: one WebSocket client; what arrives is checked and passed
 //!   on, what leaves waits in a [`mailbox::Mailbox`] that keeps only the
 //!   newest of each kind, so a slow tab loses messages, never the daemon's
@@ -19,6 +20,7 @@ mod bridge;
 mod envelope;
 mod http;
 mod mailbox;
+mod replay;
 mod session;
 
 use std::net::SocketAddr;

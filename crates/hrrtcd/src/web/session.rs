@@ -11,15 +11,15 @@ use std::time::Instant;
 
 use futures_util::{SinkExt, StreamExt};
 use hrrtc_proto::{decode_request, encode, ErrorCode, Reply};
-use tokio::net::TcpStream;
 use tokio::sync::OwnedSemaphorePermit;
-use tokio_tungstenite::tungstenite::protocol::{Role, WebSocketConfig};
+use tokio_tungstenite::tungstenite::protocol::WebSocketConfig;
 use tokio_tungstenite::tungstenite::{Error, Message};
 use tokio_tungstenite::WebSocketStream;
 
 use super::bridge::ControlRequest;
 use super::envelope::{unwrap, wrap};
 use super::mailbox::{Kind, Mailbox};
+use super::replay::Replay;
 use super::{Counters, Hub, FLUSH_EVERY, MAX_INBOUND, SEND_TIMEOUT};
 
 /// A tab that sent no device state for this long no longer holds the
@@ -49,21 +49,24 @@ impl Drop for Place {
     }
 }
 
+/// A client's WebSocket: messages of at most [`MAX_INBOUND`] bytes in, and
+/// at most four protocol frames waiting to be written out.
+pub fn config() -> WebSocketConfig {
+    WebSocketConfig::default()
+        .max_message_size(Some(MAX_INBOUND))
+        .max_frame_size(Some(MAX_INBOUND))
+        .read_buffer_size(16 * 1024)
+        .write_buffer_size(0)
+        .max_write_buffer_size(4 * hrrtc_proto::MAX_FRAME_BYTES)
+}
+
 pub async fn run(
-    stream: TcpStream,
-    rest: Vec<u8>,
+    ws: WebSocketStream<Replay>,
     hub: Arc<Hub>,
     id: u64,
     streams: bool,
     permit: OwnedSemaphorePermit,
 ) {
-    let config = WebSocketConfig::default()
-        .max_message_size(Some(MAX_INBOUND))
-        .max_frame_size(Some(MAX_INBOUND))
-        .read_buffer_size(16 * 1024)
-        .write_buffer_size(0)
-        .max_write_buffer_size(4 * hrrtc_proto::MAX_FRAME_BYTES);
-    let ws = WebSocketStream::from_partially_read(stream, rest, Role::Server, Some(config)).await;
     let mailbox = Arc::new(Mailbox::new(id, hub.counters.clone()));
     Counters::add(&hub.counters.accepted);
     Counters::add(&hub.counters.clients);

@@ -13,7 +13,6 @@ use hrrtc_proto::{ErrorCode, Topic};
 
 use super::envelope::wrap;
 use super::mailbox::{Kind, Mailbox};
-use super::session::refuse_request;
 use super::{GatewayError, Hub};
 use crate::endpoints::Endpoints;
 use crate::shutdown::Shutdown;
@@ -157,8 +156,7 @@ impl Bridge {
                     Ok(Some(m)) if m.complete() && m.parts == 1 => request
                         .reply_to
                         .put(Kind::Reply, wrap(b"reply", &m.frames[0])),
-                    _ => refuse_request(
-                        &request.reply_to,
+                    _ => request.reply_to.refuse(
                         &request.payload,
                         ErrorCode::Internal,
                         "the daemon's reply was not one frame",
@@ -166,8 +164,7 @@ impl Bridge {
                 }
                 self.in_flight = None;
             } else if since.elapsed() >= CONTROL_TIMEOUT {
-                refuse_request(
-                    &request.reply_to,
+                request.reply_to.refuse(
                     &request.payload,
                     ErrorCode::Internal,
                     "the daemon did not answer in time",
@@ -191,8 +188,7 @@ impl Bridge {
                 Err(e) => {
                     tracing::debug!("web: control request not sent: {e}");
                     super::Counters::add(&self.hub.counters.dropped_in);
-                    refuse_request(
-                        &request.reply_to,
+                    request.reply_to.refuse(
                         &request.payload,
                         ErrorCode::Internal,
                         "the gateway could not pass the request on",

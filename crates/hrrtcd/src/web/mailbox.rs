@@ -8,6 +8,9 @@ use std::sync::{Arc, Mutex};
 
 use tokio::sync::Notify;
 
+use hrrtc_proto::{decode_request, encode, ErrorCode, Reply};
+
+use super::envelope::wrap;
 use super::Counters;
 
 /// Roadmap deltas kept for one client (about 25 KiB each at most).
@@ -90,6 +93,18 @@ impl Mailbox {
         out.extend(p.feedback.take());
         out.extend(p.roadmap.drain(..));
         out
+    }
+}
+
+impl Mailbox {
+    /// An error reply to `request` (its id, when it has one), in this
+    /// client's mailbox: every control request gets exactly one reply, from
+    /// the daemon or from the gateway.
+    pub fn refuse(&self, request: &[u8], code: ErrorCode, why: &str) {
+        let id = decode_request(request).ok().map(|r| r.id);
+        if let Ok(bytes) = encode(&Reply::error(id, code, why)) {
+            self.put(Kind::Reply, wrap(b"reply", &bytes));
+        }
     }
 }
 

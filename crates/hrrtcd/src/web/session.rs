@@ -10,15 +10,15 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use futures_util::{SinkExt, StreamExt};
-use hrrtc_proto::{decode_request, encode, ErrorCode, Reply};
+use hrrtc_proto::ErrorCode;
 use tokio::sync::OwnedSemaphorePermit;
 use tokio_tungstenite::tungstenite::protocol::WebSocketConfig;
 use tokio_tungstenite::tungstenite::{Error, Message};
 use tokio_tungstenite::WebSocketStream;
 
 use super::bridge::ControlRequest;
-use super::envelope::{unwrap, wrap};
-use super::mailbox::{Kind, Mailbox};
+use super::envelope::unwrap;
+use super::mailbox::Mailbox;
 use super::replay::Replay;
 use super::{Counters, Hub, FLUSH_EVERY, MAX_INBOUND, SEND_TIMEOUT};
 
@@ -148,14 +148,6 @@ fn take_the_device(hub: &Hub, id: u64) -> bool {
     }
 }
 
-/// An error reply to `request`, in its client's mailbox.
-pub fn refuse_request(mailbox: &Mailbox, request: &[u8], code: ErrorCode, why: &str) {
-    let id = decode_request(request).ok().map(|r| r.id);
-    if let Ok(bytes) = encode(&Reply::error(id, code, why)) {
-        mailbox.put(Kind::Reply, wrap(b"reply", &bytes));
-    }
-}
-
 fn inbound(hub: &Hub, mailbox: &Arc<Mailbox>, message: &[u8]) {
     let drop = || Counters::add(&hub.counters.dropped_in);
     let Ok((topic, payload)) = unwrap(message) else {
@@ -173,12 +165,7 @@ fn inbound(hub: &Hub, mailbox: &Arc<Mailbox>, message: &[u8]) {
         }
         "control" if payload.len() > hrrtc_proto::MAX_FRAME_BYTES => {
             drop();
-            refuse_request(
-                mailbox,
-                &[],
-                ErrorCode::BadRequest,
-                "a request is at most 64 KiB",
-            );
+            mailbox.refuse(&[], ErrorCode::BadRequest, "a request is at most 64 KiB");
         }
         "control" => {
             let request = ControlRequest {
@@ -188,8 +175,7 @@ fn inbound(hub: &Hub, mailbox: &Arc<Mailbox>, message: &[u8]) {
             if let Err(e) = hub.requests.try_send(request) {
                 drop();
                 let r = e.into_inner();
-                refuse_request(
-                    mailbox,
+                mailbox.refuse(
                     &r.payload,
                     ErrorCode::Internal,
                     "the gateway is busy: ask again",

@@ -191,17 +191,11 @@ pub fn long_frame_header(len: u64) -> Vec<u8> {
     h
 }
 
-/// Deterministic pseudo-random bytes (xorshift), so a failure reproduces.
+/// Deterministic pseudo-random bytes from the project's seeded source
+/// (`hrrtc_core::rng`), so a failure reproduces.
 pub fn noise(seed: u64, len: usize) -> Vec<u8> {
-    let mut x = seed | 1;
-    (0..len)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x as u8
-        })
-        .collect()
+    let mut rng = hrrtc_core::rng::Rng::new(seed);
+    (0..len).map(|_| rng.next_u64() as u8).collect()
 }
 
 /// Python with the tests' packages (see `hrrtc_link::pyenv`).

@@ -252,6 +252,9 @@ async fn upgrade(
         return refuse(&mut stream, &hub.counters, "400 Bad Request", why).await;
     }
     let mut place = None;
+    // Whether the rules refused (and counted) it, so that a refusal whose
+    // answer then times out is not counted twice.
+    let mut refused = false;
     let rules = |_: &Request, response: Response| {
         let refusal = if !own_host(head.header("host").unwrap_or(""), hub.listen) {
             (StatusCode::FORBIDDEN, "not this gateway's host\n")
@@ -268,6 +271,7 @@ async fn upgrade(
                 Err(_) => (StatusCode::SERVICE_UNAVAILABLE, "too many clients\n"),
             }
         };
+        refused = true;
         Counters::add(&hub.counters.refused);
         Err(refusal_response(refusal.0, refusal.1))
     };
@@ -280,7 +284,12 @@ async fn upgrade(
         Ok(Err(Error::Http(_) | Error::Io(_) | Error::ConnectionClosed)) => return,
         // Refused by tungstenite's own checks (a key that is not 16 bytes
         // in base64, HTTP/1.0), or a client that does not take the answer.
-        Ok(Err(_)) | Err(_) => return Counters::add(&hub.counters.refused),
+        Ok(Err(_)) | Err(_) => {
+            if !refused {
+                Counters::add(&hub.counters.refused);
+            }
+            return;
+        }
     };
     let Some(place) = place else { return };
     session::run(ws, hub, id, streams, place).await;

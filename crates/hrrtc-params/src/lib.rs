@@ -26,41 +26,10 @@ pub enum ParamError {
         min: f64,
         max: f64,
     },
-    #[error("{name} must be a number, got {text:?}")]
-    NotANumber { name: &'static str, text: ShortText },
-}
-
-/// The first characters of a refused flag or file value, so that an error
-/// never echoes a long or hostile string whole.
-#[derive(Clone, Copy, PartialEq)]
-pub struct ShortText {
-    bytes: [u8; 24],
-    len: u8,
-}
-
-impl ShortText {
-    fn of(s: &str) -> ShortText {
-        let mut end = s.len().min(24);
-        while !s.is_char_boundary(end) {
-            end -= 1;
-        }
-        let mut bytes = [0; 24];
-        bytes[..end].copy_from_slice(&s.as_bytes()[..end]);
-        ShortText {
-            bytes,
-            len: end as u8,
-        }
-    }
-
-    pub fn as_str(&self) -> &str {
-        std::str::from_utf8(&self.bytes[..self.len as usize]).unwrap_or("")
-    }
-}
-
-impl fmt::Debug for ShortText {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Debug::fmt(self.as_str(), f)
-    }
+    /// A flag or file value that is not a number at all; clap and the TOML
+    /// reader show the text beside this message, so it is not repeated.
+    #[error("{name} must be a number")]
+    NotANumber { name: &'static str },
 }
 
 /// A real parameter with a closed range: the newtype, its range, its one
@@ -112,10 +81,10 @@ macro_rules! bounded {
         impl FromStr for $ty {
             type Err = ParamError;
             fn from_str(s: &str) -> Result<Self, ParamError> {
-                let value = s.trim().parse::<f64>().map_err(|_| ParamError::NotANumber {
-                    name: $name,
-                    text: ShortText::of(s),
-                })?;
+                let value = s
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|_| ParamError::NotANumber { name: $name })?;
                 $ty::new(value)
             }
         }
@@ -214,8 +183,10 @@ mod tests {
             "1.5".parse::<Alpha>(),
             Err(ParamError::OutOfRange { .. })
         ));
-        let e = "abc".repeat(30).parse::<Alpha>().unwrap_err();
-        assert!(e.to_string().len() < 80, "{e}");
+        assert_eq!(
+            "abc".parse::<Alpha>(),
+            Err(ParamError::NotANumber { name: "alpha" })
+        );
         let a: Alpha = serde_json::from_str("0.75").unwrap();
         assert_eq!(a.get(), 0.75);
         assert!(serde_json::from_str::<Alpha>("1.01").is_err());

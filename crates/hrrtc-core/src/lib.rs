@@ -33,6 +33,7 @@ pub mod geometry;
 pub mod nn;
 pub mod path;
 pub mod planner;
+pub mod projection;
 pub mod rng;
 pub mod roadmap;
 pub mod scene;

@@ -9,7 +9,7 @@ use hrrtc_core::contact::{haptic_ellipse, AreaLaw, Ellipse, EllipseParams};
 use hrrtc_core::contact::{
     tangent_of, Contact, ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
-use hrrtc_core::contact::{Alpha, InteractivePlanner, InteractiveSettings};
+use hrrtc_core::contact::{Alpha, Extensions, InteractivePlanner, InteractiveSettings};
 use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
 use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem};
@@ -248,6 +248,35 @@ fn degenerate_pushes_have_defined_ellipses() {
 /// A scene with one box tilted about two axes, and a cube resting on its top
 /// face at `gap` (part frame aligned with the box).
 fn tilted(gap: Real) -> (Arc<Scene>, Config, Unit<Vector3<Real>>) {
+    tilted_with(gap, "")
+}
+
+/// Six walls 2 cm thick enclosing the goal of [`tilted`]'s scene (0.8 m on
+/// each axis) with 2 cm to spare around the cube: a goal no planner
+/// reaches, for tests that count samples over many iterations.
+const GOAL_CAGE: &str = r#"
+        [[obstacles]]
+        box = [0.2, 0.2, 0.02]
+        position = [0.8, 0.8, 0.69]
+        [[obstacles]]
+        box = [0.2, 0.2, 0.02]
+        position = [0.8, 0.8, 0.91]
+        [[obstacles]]
+        box = [0.2, 0.02, 0.2]
+        position = [0.8, 0.69, 0.8]
+        [[obstacles]]
+        box = [0.2, 0.02, 0.2]
+        position = [0.8, 0.91, 0.8]
+        [[obstacles]]
+        box = [0.02, 0.2, 0.2]
+        position = [0.69, 0.8, 0.8]
+        [[obstacles]]
+        box = [0.02, 0.2, 0.2]
+        position = [0.91, 0.8, 0.8]
+"#;
+
+/// [`tilted`]'s scene with more obstacles (TOML).
+fn tilted_with(gap: Real, extra: &str) -> (Arc<Scene>, Config, Unit<Vector3<Real>>) {
     let rot = UnitQuaternion::from_euler_angles(0.5, -0.35, 0.2);
     let q = rot.coords;
     let text = format!(
@@ -267,6 +296,7 @@ fn tilted(gap: Real) -> (Arc<Scene>, Config, Unit<Vector3<Real>>) {
         box = [0.8, 0.6, 0.1]
         position = [0.0, 0.0, 0.0]
         orientation = [{}, {}, {}, {}]
+        {extra}
         "#,
         q.x, q.y, q.z, q.w
     );
@@ -518,8 +548,10 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
     let scene = Arc::new(Scene::load(dir.join("wall_hole.toml")).unwrap());
     let settings = PlannerSettings::for_scene(&scene);
+    // The paper's Algorithm 2: an unchanged q_device is an idle iteration.
     let interactive = InteractiveSettings {
         alpha: Alpha::new(0.0).unwrap(),
+        extensions: Extensions::paper(),
         ..Default::default()
     };
     let mut p =
@@ -585,8 +617,8 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
     )));
 }
 
-/// H-RRT-C with the default settings on the tilted-face scene, δ = 4 mm.
-fn tilted_planner(scene: &Scene) -> InteractivePlanner {
+/// H-RRT-C with `extensions` on the tilted-face scene, δ = 4 mm.
+fn tilted_planner_with(scene: &Scene, extensions: Extensions) -> InteractivePlanner {
     let settings = PlannerSettings {
         resolution: 0.004,
         ..PlannerSettings::for_scene(scene)
@@ -595,15 +627,24 @@ fn tilted_planner(scene: &Scene) -> InteractivePlanner {
         Problem::of(scene),
         &scene.world,
         settings,
-        InteractiveSettings::default(),
+        InteractiveSettings {
+            extensions,
+            ..InteractiveSettings::default()
+        },
     )
     .unwrap()
+}
+
+/// H-RRT-C with the default settings on the tilted-face scene.
+fn tilted_planner(scene: &Scene) -> InteractivePlanner {
+    tilted_planner_with(scene, Extensions::default())
 }
 
 #[test]
 fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
     let (scene, on, n) = tilted(0.0005);
-    let mut p = tilted_planner(&scene);
+    // The paper's rule: in contact, contact samples only.
+    let mut p = tilted_planner_with(&scene, Extensions::paper());
     let d = detector(&scene);
     let mut state = OperatorState::update(
         None,
@@ -656,9 +697,128 @@ fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
     }
 }
 
+/// A device pressed 1 mm into the tilted face and slid along it in 5 mm
+/// steps (more than δ), 200 iterations a step: the counters of a planner
+/// with `extensions`.
+fn slide_pressed_in(extensions: Extensions) -> (InteractivePlanner, Vec<Config>) {
+    let (scene, into, n) = tilted_with(-0.001, GOAL_CAGE);
+    let mut p = tilted_planner_with(&scene, extensions);
+    let d = detector(&scene);
+    let mut state: Option<OperatorState> = None;
+    let mut poses = Vec::new();
+    for k in 0..30 {
+        let along = into.rotation * Vector3::x() * (0.005 * k as Real - 0.07);
+        let pose = Config::from_parts(
+            Translation3::from(into.translation.vector + along),
+            into.rotation,
+        );
+        let reading = DeviceReading {
+            pose,
+            force: -n.into_inner() * 3.0,
+        };
+        state = Some(
+            OperatorState::update(state.as_ref(), &reading, &d, &EllipseParams::default()).unwrap(),
+        );
+        assert!(state.unwrap().contact.is_some());
+        poses.push(pose);
+        p.set_operator_state(state);
+        for _ in 0..200 {
+            p.step();
+        }
+    }
+    (p, poses)
+}
+
+#[test]
+fn in_contact_the_extensions_offer_the_device_projected_and_keep_a_random_share() {
+    let (p, poses) = slide_pressed_in(Extensions::default());
+    let c = *p.counters();
+    let v = &p.base().validator;
+    assert!(
+        poses.iter().all(|q| !v.is_free(q)),
+        "the device is pressed in"
+    );
+    // Every pose was offered once, each one projected out of the face.
+    assert_eq!(c.operator.drawn, poses.len() as u64, "{c:?}");
+    assert_eq!(c.projected.drawn, c.operator.drawn, "{c:?}");
+    assert!(c.projected.accepted >= c.projected.drawn * 9 / 10, "{c:?}");
+    // Lifted by about the 1 mm of penetration plus the clearance (2 mm
+    // for δ = 4 mm), and hardly turned: the part lay flat on the face.
+    let mean_um = c.projected_um_sum / c.projected.accepted.max(1);
+    assert!((2_000..6_000).contains(&mean_um), "{c:?}");
+    assert!(c.projected_mdeg_max < 2_000, "{c:?}");
+    let operator_nodes: Vec<_> = p
+        .base()
+        .roadmap
+        .nodes()
+        .iter()
+        .filter(|n| n.source == hrrtc_core::roadmap::NodeSource::Operator)
+        .collect();
+    assert!(operator_nodes.len() as u64 >= c.projected.accepted);
+    assert!(operator_nodes.iter().all(|n| v.is_free(&n.config)));
+    // The random share in contact: α = 0.1 of 6,000 iterations, give or
+    // take five standard deviations (±116).
+    let share = c.random.drawn as f64 / p.base().iterations as f64;
+    assert!((0.08..0.12).contains(&share), "random share {share}: {c:?}");
+}
+
+#[test]
+fn in_contact_the_papers_rule_offers_no_device_and_no_random_sample() {
+    let (p, _) = slide_pressed_in(Extensions::paper());
+    let c = p.counters();
+    assert_eq!(
+        (c.operator.drawn, c.random.drawn, c.projected.drawn),
+        (0, 0, 0),
+        "{c:?}"
+    );
+    assert_eq!(c.contact.drawn, p.base().iterations);
+}
+
+/// A planner at authority `alpha` given 100 iterations with the device at
+/// rest on wall_hole's start.
+fn at_rest(alpha: f64) -> InteractivePlanner {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let scene = Arc::new(Scene::load(dir.join("wall_hole.toml")).unwrap());
+    let settings = PlannerSettings::for_scene(&scene);
+    let interactive = InteractiveSettings {
+        alpha: Alpha::new(alpha).unwrap(),
+        ..Default::default()
+    };
+    let mut p =
+        InteractivePlanner::new(Problem::of(&scene), &scene.world, settings, interactive).unwrap();
+    p.set_operator_state(Some(OperatorState {
+        q_device: scene.start,
+        contact: None,
+        ellipse: None,
+    }));
+    for _ in 0..100 {
+        p.step();
+    }
+    p
+}
+
+#[test]
+fn an_unchanged_device_draws_a_machine_sample_instead_of_idling() {
+    // Almost all human mode: the first offer draws q_device; the 99
+    // others find it unchanged and draw a random sample each.
+    let p = at_rest(0.001);
+    let c = p.counters();
+    assert_eq!((c.operator.drawn, c.operator_unchanged), (1, 0), "{c:?}");
+    assert_eq!(c.random.drawn, 99, "{c:?}");
+    assert_eq!(p.base().iterations, 100);
+    // α = 0 asks for no machine sample at all: those iterations idle.
+    let p = at_rest(0.0);
+    let c = p.counters();
+    assert_eq!(
+        (c.operator.drawn, c.operator_unchanged, c.random.drawn),
+        (1, 99, 0),
+        "{c:?}"
+    );
+}
+
 #[test]
 fn the_planner_samples_the_ellipse_the_operator_state_carries() {
-    let (scene, on, n) = tilted(0.0005);
+    let (scene, on, n) = tilted_with(0.0005, GOAL_CAGE);
     let mut p = tilted_planner(&scene);
     let d = detector(&scene);
     let reading = DeviceReading {
@@ -686,7 +846,12 @@ fn the_planner_samples_the_ellipse_the_operator_state_carries() {
         p.step();
     }
     let contact = state.contact.unwrap();
-    let nodes = &p.base().roadmap.nodes()[before..];
+    // The random share in contact adds random nodes too: the contact
+    // shooter's are the ones drawn in the ellipse.
+    let nodes: Vec<_> = p.base().roadmap.nodes()[before..]
+        .iter()
+        .filter(|n| n.source == hrrtc_core::roadmap::NodeSource::Contact)
+        .collect();
     assert!(nodes.len() > 50, "only {} contact nodes", nodes.len());
     for node in nodes {
         let (point, _) = hrrtc_core::contact::contact_point(

@@ -12,16 +12,33 @@
 //!   human mode: q_device is inserted with `add_configuration`.
 //!
 //! q_device is inserted only when it moved by more than `device_min_motion`
-//! (in the configuration metric) since the last one inserted; an unchanged
-//! q_device makes an idle iteration, counted apart. Without an operator state
-//! (no device, or a stale link) every iteration is a machine one.
+//! (in the configuration metric) since the last one inserted. Without an
+//! operator state (no device, or a stale link) every iteration is a machine
+//! one.
+//!
+//! hrrtc extends the algorithm as written where a person at the device
+//! showed it failing (issue 22), each extension a switch of [`Extensions`]
+//! so that [`Extensions::paper`] is Algorithm 2 exactly:
+//! - in contact, q_device is offered too, beside the contact samples (an
+//!   iteration whose q_device moved offers it, the others draw a contact
+//!   sample), and a q_device that penetrates or lies within the clearance is
+//!   projected onto the free space ([`crate::projection`]): the paper's operator can only
+//!   show a passage that way, since inside one the part is always in contact;
+//! - in contact, the α draw applies too ([`ContactShare`]), so that random
+//!   sampling is not starved while the part touches something;
+//! - an iteration whose q_device has not moved draws a machine sample
+//!   instead of doing nothing (but for α = 0, which asks for none);
+//! - operator and contact nodes connect greedily, islands grow, and an
+//!   operator node blocked at a mouth tries a local plan
+//!   ([`crate::planner::PlannerBase::add_configuration_greedy`]).
 
 use super::ellipse::{Ellipse, EllipseParams};
 use super::haptic_sampling::haptic_sampling;
 use super::operator::OperatorState;
 use super::shooter::{ContactShooter, Rejection, ShooterKind, ShooterParams};
 use crate::geometry::collision::CollisionWorld;
-use crate::planner::{BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
+use crate::planner::{Added, BiRrt, Planner, PlannerBase, PlannerError, PlannerSettings, Problem};
+use crate::projection::{Projected, ProjectionMode, Projector};
 use crate::rng::Rng;
 use crate::roadmap::NodeSource;
 use crate::{Config, Real};
@@ -42,6 +59,81 @@ pub struct InteractiveSettings {
     /// q_device must move this far (metres, configuration metric) to be
     /// inserted again; `None`: the edge-validation step δ.
     pub device_min_motion: Option<Real>,
+    /// hrrtc's extensions of Algorithm 2 (absent from settings saved before
+    /// they existed, which then get the paper's algorithm).
+    #[serde(default = "Extensions::paper")]
+    pub extensions: Extensions,
+}
+
+/// hrrtc's extensions of Algorithm 2 (see the module documentation); the
+/// default turns them all on, [`Extensions::paper`] all off.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Extensions {
+    /// In contact, q_device is offered beside the contact sample.
+    pub device_in_contact: bool,
+    /// How a q_device that is not free is corrected.
+    pub projection: ProjectionMode,
+    /// In contact, the probability of a random iteration.
+    pub contact_share: ContactShare,
+    /// An unchanged q_device draws a machine sample instead of an idle
+    /// iteration (except at α = 0, which asks for no machine sample).
+    pub no_idle: bool,
+    /// Operator and contact nodes try this many nearest nodes of each
+    /// component (1: the paper's Add_Tree), islands grow, and operator
+    /// nodes try a local plan; `None`: the paper's Add_Tree with the
+    /// planner's `connect_neighbors`.
+    pub greedy_neighbors: Option<usize>,
+}
+
+/// The share of random iterations while the part is in contact.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactShare {
+    /// None: every iteration in contact is a contact one (the paper).
+    None,
+    /// α, as outside contact (the default: α = 0 stays operator only, α = 1
+    /// stays BiRRT).
+    Alpha,
+    /// A share of its own (the oracle runs that chose the default).
+    Fixed(Alpha),
+}
+
+impl ContactShare {
+    /// The probability of a random iteration in contact, for authority α.
+    pub fn share(self, alpha: Alpha) -> Option<Alpha> {
+        match self {
+            ContactShare::None => None,
+            ContactShare::Alpha => Some(alpha),
+            ContactShare::Fixed(a) => Some(a),
+        }
+    }
+}
+/// Nearest nodes per component a greedy connection tries.
+pub const GREEDY_NEIGHBORS: usize = 3;
+
+impl Extensions {
+    /// Algorithm 2 as the paper writes it.
+    pub fn paper() -> Extensions {
+        Extensions {
+            device_in_contact: false,
+            projection: ProjectionMode::Off,
+            contact_share: ContactShare::None,
+            no_idle: false,
+            greedy_neighbors: None,
+        }
+    }
+}
+
+impl Default for Extensions {
+    fn default() -> Self {
+        Extensions {
+            device_in_contact: true,
+            projection: ProjectionMode::Full,
+            contact_share: ContactShare::Alpha,
+            no_idle: true,
+            greedy_neighbors: Some(GREEDY_NEIGHBORS),
+        }
+    }
 }
 
 impl Default for InteractiveSettings {
@@ -52,6 +144,7 @@ impl Default for InteractiveSettings {
             shooter_params: ShooterParams::default(),
             ellipse: EllipseParams::default(),
             device_min_motion: None,
+            extensions: Extensions::default(),
         }
     }
 }
@@ -70,7 +163,19 @@ pub struct SourceCounters {
     pub random: SourceCounter,
     pub operator: SourceCounter,
     pub contact: SourceCounter,
-    /// Human-mode iterations skipped because q_device had not moved.
+    /// q_device configurations that were not free, projected onto the free
+    /// space (drawn), freed and added (accepted), or not (rejected); their
+    /// nodes are operator nodes, also counted in `operator`.
+    pub projected: SourceCounter,
+    /// How far the accepted projections moved the part: sums and largest,
+    /// in micrometres and millidegrees.
+    pub projected_um_sum: u64,
+    pub projected_um_max: u64,
+    pub projected_mdeg_sum: u64,
+    pub projected_mdeg_max: u64,
+    /// Idle iterations: human mode with a q_device that had not moved, so
+    /// nothing was drawn (none with the `no_idle` extension, which draws a
+    /// machine sample instead).
     pub operator_unchanged: u64,
     /// Contact samples rejected, by reason.
     pub contact_out_of_bounds: u64,
@@ -87,16 +192,33 @@ impl std::ops::AddAssign for SourceCounters {
             (&mut self.random, c.random),
             (&mut self.operator, c.operator),
             (&mut self.contact, c.contact),
+            (&mut self.projected, c.projected),
         ] {
             a.drawn += b.drawn;
             a.accepted += b.accepted;
             a.rejected += b.rejected;
         }
+        self.projected_um_sum += c.projected_um_sum;
+        self.projected_mdeg_sum += c.projected_mdeg_sum;
+        self.projected_um_max = self.projected_um_max.max(c.projected_um_max);
+        self.projected_mdeg_max = self.projected_mdeg_max.max(c.projected_mdeg_max);
         self.operator_unchanged += c.operator_unchanged;
         self.contact_out_of_bounds += c.contact_out_of_bounds;
         self.contact_penetrating += c.contact_penetrating;
         self.contact_floating += c.contact_floating;
         self.contact_no_point += c.contact_no_point;
+    }
+}
+
+impl SourceCounters {
+    /// Counts one accepted projection's motion.
+    fn add_projection(&mut self, p: &Projected) {
+        let um = (p.translation as f64 * 1.0e6).round() as u64;
+        let mdeg = (p.rotation.to_degrees() as f64 * 1.0e3).round() as u64;
+        self.projected_um_sum += um;
+        self.projected_mdeg_sum += mdeg;
+        self.projected_um_max = self.projected_um_max.max(um);
+        self.projected_mdeg_max = self.projected_mdeg_max.max(mdeg);
     }
 }
 
@@ -118,6 +240,7 @@ pub struct InteractivePlanner {
     birrt: BiRrt,
     pub settings: InteractiveSettings,
     shooter: ContactShooter,
+    projector: Projector,
     /// Draws a; a stream apart from the random configurations', so that
     /// α = 1 reproduces BiRRT's stream exactly.
     authority: Rng,
@@ -145,6 +268,11 @@ impl InteractivePlanner {
                 "device_min_motion must be ≥ 0, got {m}"
             )));
         }
+        if settings.extensions.greedy_neighbors == Some(0) {
+            return Err(PlannerError::Setting(
+                "greedy_neighbors must be at least 1".into(),
+            ));
+        }
         let seed = planner.seed;
         let base = PlannerBase::new(problem, world, planner)?;
         let shooter = ContactShooter::new(
@@ -153,10 +281,17 @@ impl InteractivePlanner {
             world,
             &base.validator,
         );
+        let projector = Projector::new(
+            world,
+            base.settings.resolution / 2.0,
+            base.problem.space.radius,
+            settings.extensions.projection,
+        );
         Ok(InteractivePlanner {
             birrt: BiRrt::from_base(base),
             settings,
             shooter,
+            projector,
             authority: Rng::new(seed ^ 0x0A17_0A17_0A17_0A17),
             contact_rng: Rng::new(seed ^ 0xC0C0_C0C0_C0C0_C0C0),
             operator: None,
@@ -222,7 +357,7 @@ impl InteractivePlanner {
         }
         self.mode = Some(Mode::Contact);
         self.counters.contact.drawn += 1;
-        let base = self.birrt.base_mut();
+        let base = self.birrt.base();
         let Some(shot) = haptic_sampling(
             &state,
             &self.shooter,
@@ -232,12 +367,7 @@ impl InteractivePlanner {
             return;
         };
         match shot.outcome {
-            Ok(q)
-                if base
-                    .add_configuration(&q, NodeSource::Contact)
-                    .node
-                    .is_some() =>
-            {
+            Ok(q) if self.insert(&q, NodeSource::Contact).node.is_some() => {
                 self.counters.contact.accepted += 1
             }
             Ok(_) => self.counters.contact.rejected += 1,
@@ -253,30 +383,77 @@ impl InteractivePlanner {
         }
     }
 
-    fn operator_iteration(&mut self, q: Config) {
-        self.mode = Some(Mode::Operator);
+    /// Add_Tree for a node from `source`: the paper's, or with the
+    /// extensions the greedy connection (a local plan for operator nodes).
+    fn insert(&mut self, q: &Config, source: NodeSource) -> Added {
         let base = self.birrt.base_mut();
+        match self.settings.extensions.greedy_neighbors {
+            None => base.add_configuration(q, source),
+            Some(k) => {
+                let local = (source == NodeSource::Operator).then_some(&self.projector);
+                base.add_configuration_greedy(q, source, k, local)
+            }
+        }
+    }
+
+    /// Whether q_device moved by more than the minimum motion since the
+    /// last one offered (the first one always has).
+    fn device_moved(&self, q: &Config) -> bool {
+        let base = self.birrt.base();
         let min = self
             .settings
             .device_min_motion
             .unwrap_or(base.settings.resolution);
-        if self
-            .last_device
-            .is_some_and(|last| base.problem.space.distance(&last, &q) <= min)
-        {
-            self.counters.operator_unchanged += 1;
-            return;
-        }
+        self.last_device
+            .is_none_or(|last| base.problem.space.distance(&last, q) > min)
+    }
+
+    /// Human mode, lines 10–12: offers q_device to the roadmap, projected
+    /// onto the free space when it is not free (with the extensions).
+    fn offer_device(&mut self, q: Config) {
+        self.mode = Some(Mode::Operator);
         self.last_device = Some(q);
         self.counters.operator.drawn += 1;
-        if base
-            .add_configuration(&q, NodeSource::Operator)
-            .node
-            .is_some()
-        {
-            self.counters.operator.accepted += 1;
-        } else {
+        let Some((q, projected)) = self.free_device(q) else {
             self.counters.operator.rejected += 1;
+            return;
+        };
+        let added = self.insert(&q, NodeSource::Operator).node.is_some();
+        let c = &mut self.counters;
+        if added {
+            c.operator.accepted += 1;
+        } else {
+            c.operator.rejected += 1;
+        }
+        if let Some(p) = projected {
+            if added {
+                c.projected.accepted += 1;
+                c.add_projection(&p);
+            } else {
+                c.projected.rejected += 1;
+            }
+        }
+    }
+
+    /// q_device, or where the projection moved it (with what it did) when
+    /// it was not free; `None` when it could not be freed. Without
+    /// projection, q_device as it is (Add_Tree then refuses it if needed).
+    fn free_device(&mut self, q: Config) -> Option<(Config, Option<Projected>)> {
+        let base = self.birrt.base();
+        if self.projector.mode() == ProjectionMode::Off || !base.problem.space.contains(&q) {
+            return Some((q, None));
+        }
+        match self.projector.project(&q, &base.validator) {
+            Ok(p) if p.steps == 0 => Some((q, None)),
+            Ok(p) => {
+                self.counters.projected.drawn += 1;
+                Some((p.config, Some(p)))
+            }
+            Err(_) => {
+                self.counters.projected.drawn += 1;
+                self.counters.projected.rejected += 1;
+                None
+            }
         }
     }
 
@@ -288,6 +465,10 @@ impl InteractivePlanner {
         base.iterations += 1;
         let q_rand = base.problem.space.sample_uniform(&mut base.rng);
         self.birrt.step_towards(&q_rand);
+        let base = self.birrt.base_mut();
+        if self.settings.extensions.greedy_neighbors.is_some() && !base.solved() {
+            base.grow_island(&q_rand);
+        }
         self.counters.random.drawn += 1;
         if self.birrt.base().roadmap.node_count() > before {
             self.counters.random.accepted += 1;
@@ -320,9 +501,23 @@ impl Planner for InteractivePlanner {
             return;
         }
         let mode = self.mode_for(state.as_ref());
+        let ext = self.settings.extensions;
         if let (Mode::Contact, Some(s)) = (mode, state) {
+            // The extension's α draw in contact, from the same stream.
+            if let Some(c) = ext.contact_share.share(self.settings.alpha) {
+                if c.is_machine(self.authority.uniform()) {
+                    self.random_iteration();
+                    return;
+                }
+            }
             self.birrt.base_mut().iterations += 1;
-            self.contact_iteration(s);
+            // The extension: a q_device that moved comes first, the contact
+            // sample otherwise.
+            if ext.device_in_contact && self.device_moved(&s.q_device) {
+                self.offer_device(s.q_device);
+            } else {
+                self.contact_iteration(s);
+            }
             return;
         }
         // Line 6: drawn in every free-space iteration, so that the stream of
@@ -330,8 +525,17 @@ impl Planner for InteractivePlanner {
         let a = self.authority.uniform();
         match state {
             Some(s) if mode == Mode::Operator && !self.settings.alpha.is_machine(a) => {
-                self.birrt.base_mut().iterations += 1;
-                self.operator_iteration(s.q_device);
+                if self.device_moved(&s.q_device) {
+                    self.birrt.base_mut().iterations += 1;
+                    self.offer_device(s.q_device);
+                } else if ext.no_idle && self.settings.alpha.get() > 0.0 {
+                    // Nothing new from the operator: a machine sample.
+                    self.random_iteration();
+                } else {
+                    self.mode = Some(Mode::Operator);
+                    self.birrt.base_mut().iterations += 1;
+                    self.counters.operator_unchanged += 1;
+                }
             }
             _ => self.random_iteration(),
         }

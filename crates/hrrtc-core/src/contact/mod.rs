@@ -27,8 +27,8 @@ pub mod surface;
 pub use ellipse::{axis_ratio, haptic_ellipse, phi, theta, AreaLaw, Ellipse, EllipseParams};
 pub use haptic_sampling::haptic_sampling;
 pub use interactive::{
-    mode_for, Alpha, InteractivePlanner, InteractiveSettings, Mode, ParamError, SourceCounter,
-    SourceCounters,
+    mode_for, Alpha, ContactShare, Extensions, InteractivePlanner, InteractiveSettings, Mode,
+    ParamError, SourceCounter, SourceCounters, GREEDY_NEIGHBORS,
 };
 pub use operator::{
     ContactDetector, DeviceReading, OperatorState, ReadingError, DEFAULT_CONTACT_THRESHOLD,

@@ -12,12 +12,14 @@
 //! [`crate::contact`]) builds on BiRRT and the same base.
 
 mod birrt;
+mod connect;
 mod rrt;
 mod saved;
 
 use std::time::{Duration, Instant};
 
 pub use birrt::BiRrt;
+pub use connect::LOCAL_PLAN_REACH;
 pub use rrt::Rrt;
 pub use saved::{config_of_saved, saved_config, RestoreError, SavedRoadmap, StoredConfig};
 

@@ -35,6 +35,13 @@ impl Passage {
         let at = pa + (pb - pa) * t;
         at.y.abs() <= h.y && at.z.abs() <= h.z
     }
+
+    /// Whether `p` (a part's reference point) lies inside the opening's box.
+    pub fn contains(&self, p: &Point3<Real>) -> bool {
+        let local = self.pose.inverse_transform_point(p);
+        let h = self.half_extents;
+        local.x.abs() <= h.x && local.y.abs() <= h.y && local.z.abs() <= h.z
+    }
 }
 
 /// How far through a scene's passages a moving point has come. Passage `k`

@@ -26,6 +26,7 @@ use crate::operator::{Observation, Operator};
 use crate::params::{ArmParams, ParamError};
 use crate::proxy::{Proxy, Wrench};
 use crate::state::{ContactReport, DeviceState};
+use crate::surface_pose::out_of_surface;
 
 /// The static, shareable part of a scene for the arm: its distance field
 /// and the part's point shell, built once.
@@ -242,6 +243,13 @@ impl VirtualArm {
         if self.params.feedback {
             self.project_out_deep_penetration();
         }
+        // What the planner is told: the part out of the surface, unless
+        // the sunk proxy is asked for (or there is no contact response).
+        let reported = if self.params.feedback && self.params.proxy.report_out_of_surface {
+            out_of_surface(&self.proxy.pose, &self.contacts.contacts, self.proxy.radius)
+        } else {
+            self.proxy.pose
+        };
 
         self.feedback = if self.params.feedback {
             Wrench {
@@ -270,7 +278,7 @@ impl VirtualArm {
         self.last = DeviceState {
             time: self.seq as f64 * self.params.period,
             seq: self.seq,
-            proxy: self.proxy.pose,
+            proxy: reported,
             handle: self.handle_scene,
             force: coupling.operator.force,
             torque: coupling.operator.torque,

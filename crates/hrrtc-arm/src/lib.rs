@@ -7,7 +7,8 @@
 //!   sources, and the stability (passivity) check.
 //! - [`handle`]: the device side, the hand's impedance and the map from the
 //!   device workspace to the scene; [`coupling`]: the 6-DoF virtual coupling;
-//!   [`proxy`]: the part as a rigid body with spring-damper contacts.
+//!   [`proxy`]: the part as a rigid body with spring-damper contacts;
+//!   [`surface_pose`]: the pose reported in contact, out of the surface.
 //! - [`arm`]: one servo tick ([`VirtualArm::step`]); [`state`]: the device
 //!   state it produces; [`servo`]: the real-time loop and its hooks for a
 //!   networking layer; [`net`]: the arm as a device of the planner daemon
@@ -32,6 +33,7 @@ pub mod proxy;
 pub mod record;
 pub mod servo;
 pub mod state;
+pub mod surface_pose;
 pub mod wire;
 
 pub use arm::{ArmWorld, VirtualArm};

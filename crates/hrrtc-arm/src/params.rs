@@ -102,6 +102,10 @@ pub struct ProxyParams {
     pub apparent_mass: Real,
     /// Speed limit of the proxy (scene m/s).
     pub max_speed: Real,
+    /// Whether the reported pose is the proxy moved out of the surface it
+    /// presses into (`surface_pose`), or the sunk proxy itself (the arm
+    /// before issue 22, kept as an ablation).
+    pub report_out_of_surface: bool,
 }
 
 impl Default for ArmParams {
@@ -138,6 +142,7 @@ impl Default for ArmParams {
             proxy: ProxyParams {
                 apparent_mass: 0.2,
                 max_speed: 2.0,
+                report_out_of_surface: true,
             },
             scale: 1.0,
             feedback: true,

@@ -104,6 +104,7 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
     let mut ellipse = None;
     let mut shown: Vec<Ellipse> = Vec::new();
     let mut nodes: Vec<Pose> = Vec::new();
+    let mut sources: Vec<hrrtc_proto::WaypointSource> = Vec::new();
     let mut deltas = 0u64;
     while ellipse.is_none() && started.elapsed() < Duration::from_secs(15) {
         match watch.next(Duration::from_millis(200)) {
@@ -123,14 +124,16 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
             Some(Event::Roadmap(d)) => {
                 deltas += 1;
                 assert_eq!(d.first_node as usize, nodes.len(), "deltas in order");
+                assert_eq!(d.sources.len(), d.nodes.len(), "a source per node");
                 nodes.extend(d.nodes);
+                sources.extend(d.sources);
             }
             _ => {}
         }
     }
     assert!(ellipse.is_some(), "the daemon never reported contact");
-    // From a status that has counted contact draws on, every new node is a
-    // contact sample: the part stays pressed on the wall.
+    // From a status that has counted contact draws on, the part stays
+    // pressed on the wall: every new contact node is drawn on it.
     let mut first_contact_node = 0;
     assert!(wait_until(Duration::from_secs(10), || {
         let s = status(&mut control);
@@ -148,7 +151,7 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
             + s.sources.operator.drawn
             + s.sources.contact.drawn
             + s.sources.unchanged,
-        "iterations are the samples drawn plus the idle ones: {s:?}"
+        "each iteration draws one sample or is idle: {s:?}"
     );
 
     // Collect the deltas up to the status's node count, and the newest
@@ -160,7 +163,9 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
             Some(Event::Roadmap(d)) => {
                 deltas += 1;
                 assert_eq!(d.first_node as usize, nodes.len(), "deltas in order");
+                assert_eq!(d.sources.len(), d.nodes.len(), "a source per node");
                 nodes.extend(d.nodes);
+                sources.extend(d.sources);
             }
             Some(Event::Feedback(f)) if f.mode == Mode::Contact => {
                 shown.extend(f.ellipse);
@@ -188,7 +193,15 @@ fn pushing_on_a_wall_puts_the_daemon_in_contact_and_its_nodes_in_the_ellipse_it_
         &scene.world,
         hrrtc_core::contact::DEFAULT_CONTACT_THRESHOLD,
     );
-    let contact_nodes = &nodes[first_contact_node..wanted];
+    // With hrrtc's extensions (the daemon's default) the random share in
+    // contact and the projected device configurations add nodes too: the
+    // contact shooter's are those with the contact source.
+    let contact_nodes: Vec<_> = nodes[first_contact_node..wanted]
+        .iter()
+        .zip(&sources[first_contact_node..wanted])
+        .filter(|(_, s)| **s == hrrtc_proto::WaypointSource::Contact)
+        .map(|(n, _)| *n)
+        .collect();
     assert!(
         contact_nodes.len() >= 30,
         "{} contact nodes from {first_contact_node}: {s:?}",

@@ -5,7 +5,7 @@
 
 use hrrtc_core::contact::EllipseParams;
 use hrrtc_core::contact::DEFAULT_CONTACT_THRESHOLD;
-use hrrtc_core::contact::{Alpha, InteractiveSettings};
+use hrrtc_core::contact::{Alpha, Extensions, InteractiveSettings};
 use hrrtc_core::contact::{ShooterKind, ShooterParams};
 use hrrtc_core::planner::PlannerSettings;
 use hrrtc_core::scene::Scene;
@@ -117,6 +117,7 @@ impl PlannerParams {
             shooter_params: ShooterParams::default(),
             ellipse: self.ellipse(),
             device_min_motion: None,
+            extensions: Extensions::default(),
         }
     }
 

@@ -33,7 +33,9 @@ pub(crate) use path::validate_path;
 pub use path::{Path, WaypointSource};
 pub use roadmap::RoadmapDelta;
 pub(crate) use status::validate_status;
-pub use status::{Connections, Dropped, Link, PlannerState, SourceCounts, Sources, Status, Web};
+pub use status::{
+    Connections, Dropped, Link, PlannerState, Projection, SourceCounts, Sources, Status, Web,
+};
 
 /// Any stream message, as [`decode_event`] returns it.
 #[derive(Clone, Debug, PartialEq)]

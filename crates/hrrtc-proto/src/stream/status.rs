@@ -60,6 +60,22 @@ pub struct Status {
     /// gateway.
     #[serde(default)]
     pub web: Web,
+    /// How far the projections counted in `sources.projected` moved the
+    /// part. Absent from older daemons' statuses; zeros without one.
+    #[serde(default)]
+    pub projection: Projection,
+}
+
+/// How far the accepted projections of device configurations onto the
+/// free space moved the part: mean and largest, of the reference point
+/// (millimetres) and of the orientation (degrees).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Projection {
+    pub mean_mm: f64,
+    pub max_mm: f64,
+    pub mean_deg: f64,
+    pub max_deg: f64,
 }
 
 /// What the daemon's web gateway let in, refused and dropped since the
@@ -166,6 +182,11 @@ pub struct Sources {
     pub operator: SourceCounts,
     /// The contact shooter (HapticSampling, in contact).
     pub contact: SourceCounts,
+    /// Device configurations that were not free and were projected onto
+    /// the free space: drawn, freed and added as operator nodes (also
+    /// counted in `operator`), or not. Absent from daemons before it.
+    #[serde(default)]
+    pub projected: SourceCounts,
     /// Human-mode iterations that drew nothing, because `q_device` had not
     /// moved by the edge-validation step since the last one drawn.
     pub unchanged: u64,
@@ -227,6 +248,11 @@ pub(crate) fn validate_status(s: &Status) -> Result<(), Invalid> {
     check::non_negative("iterations_per_s", s.iterations_per_s)?;
     check::param(hrrtc_params::Alpha::NAME, s.alpha, hrrtc_params::Alpha::new)?;
     check::non_negative("elapsed_s", s.elapsed_s)?;
+    let p = &s.projection;
+    check::non_negative("projection.mean_mm", p.mean_mm)?;
+    check::non_negative("projection.max_mm", p.max_mm)?;
+    check::non_negative("projection.mean_deg", p.mean_deg)?;
+    check::non_negative("projection.max_deg", p.max_deg)?;
     if let Some(scene) = &s.scene {
         check::text("scene", scene, false)?;
     }

@@ -201,6 +201,11 @@ pub fn status() -> Status {
                 accepted: 57,
                 rejected: 287,
             },
+            projected: SourceCounts {
+                drawn: 95,
+                accepted: 81,
+                rejected: 14,
+            },
             unchanged: 2_000,
         },
         dropped: Dropped {
@@ -235,6 +240,12 @@ pub fn status() -> Status {
             dropped_in: 2,
             dropped_out: 40,
             device_states: 0,
+        },
+        projection: Projection {
+            mean_mm: 1.9,
+            max_mm: 4.25,
+            mean_deg: 0.8,
+            max_deg: 6.5,
         },
     }
 }

@@ -12,7 +12,7 @@ use std::time::Instant;
 use hrrtc_core::contact::SourceCounters;
 use hrrtc_link::convert::waypoint_source;
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
-use hrrtc_proto::{SourceCounts, Sources, Status};
+use hrrtc_proto::{Projection, SourceCounts, Sources, Status};
 
 use super::{PlannerThread, State};
 use crate::outgoing::Outgoing;
@@ -55,6 +55,7 @@ impl PlannerThread {
             components: stats.components as u64,
             collision_checks: stats.collision_checks,
             sources: sources(&counters),
+            projection: projection(&counters),
             elapsed_s: run.elapsed().as_secs_f64(),
             roadmap_full: full,
             ..Status::default()
@@ -124,6 +125,17 @@ fn delta_ends(
     (nodes_end, edges_end)
 }
 
+/// The mean and largest motion of the accepted projections.
+fn projection(c: &SourceCounters) -> Projection {
+    let n = c.projected.accepted.max(1) as f64;
+    Projection {
+        mean_mm: c.projected_um_sum as f64 / n / 1.0e3,
+        max_mm: c.projected_um_max as f64 / 1.0e3,
+        mean_deg: c.projected_mdeg_sum as f64 / n / 1.0e3,
+        max_deg: c.projected_mdeg_max as f64 / 1.0e3,
+    }
+}
+
 fn sources(c: &SourceCounters) -> Sources {
     let one = |s: &hrrtc_core::contact::SourceCounter| SourceCounts {
         drawn: s.drawn,
@@ -134,6 +146,7 @@ fn sources(c: &SourceCounters) -> Sources {
         random: one(&c.random),
         operator: one(&c.operator),
         contact: one(&c.contact),
+        projected: one(&c.projected),
         unchanged: c.operator_unchanged,
     }
 }

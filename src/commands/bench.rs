@@ -156,6 +156,7 @@ fn file_stem(table: Table) -> &'static str {
         Table::OperatorAlone => "operator_alone",
         Table::Person => "person",
         Table::PersonCompare => "person_compare",
+        Table::Passage => "passage",
     }
 }
 
@@ -294,6 +295,7 @@ fn run_one(
         seed,
         cap,
         keep_first_plane: row.keep_first_plane,
+        sunk_proxy: row.sunk_proxy,
         iterations_per_tick: args.iterations_per_tick,
     })
 }

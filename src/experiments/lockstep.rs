@@ -19,7 +19,9 @@ use hrrtc_core::contact::{
     ContactDetector, DeviceReading, InteractivePlanner, InteractiveSettings, OperatorState,
     SourceCounters, DEFAULT_CONTACT_THRESHOLD,
 };
+use hrrtc_core::na::Point3;
 use hrrtc_core::planner::{BiRrt, Planner, PlannerSettings, Problem, Rrt};
+use hrrtc_core::roadmap::NodeSource;
 use hrrtc_core::scene::{PassageProgress, Scene};
 use hrrtc_core::validation::Validator;
 use hrrtc_core::Real;
@@ -104,6 +106,8 @@ pub struct RunConfig {
     pub cap: f64,
     /// The paper's contact rule (see `scenarios::Row`).
     pub keep_first_plane: bool,
+    /// The arm reports its sunk proxy (see `scenarios::Row`).
+    pub sunk_proxy: bool,
     /// Planner iterations per 1 ms servo tick ([`ITERATIONS_PER_TICK`]
     /// by default).
     pub iterations_per_tick: u32,
@@ -143,6 +147,19 @@ pub struct RunResult {
     /// a run without a device).
     pub passages_passed: usize,
     pub passages: usize,
+    /// Per passage, in order: what the planner did while the part was in it.
+    pub passage_tallies: Vec<PassageTally>,
+}
+
+/// What the planner did inside one passage (the part's reference point in
+/// the opening's box).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct PassageTally {
+    /// Operator nodes of the final roadmap inside the passage.
+    pub operator_nodes: usize,
+    /// Contact samples drawn, and added, while the device was inside it.
+    pub contact_drawn: u64,
+    pub contact_accepted: u64,
 }
 
 /// How many of `sources` are of each kind.
@@ -270,21 +287,40 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
     let mut t = 0;
     let mut reached = 0;
     let mut passages = PassageProgress::new(scene.start.translation.vector.into());
+    let mut tallies = vec![PassageTally::default(); scene.passages.len()];
     while t < ticks && !planner.get().base().solved() {
+        let mut inside = None;
         if let Some(d) = device.as_mut() {
             let state = d.tick();
             track_route(&scene, &d.proxy, &mut reached);
-            passages.update(&scene.passages, d.proxy.translation.vector.into());
+            let at: Point3<Real> = d.proxy.translation.vector.into();
+            passages.update(&scene.passages, at);
+            inside = scene.passages.iter().position(|p| p.contains(&at));
             if let AnyPlanner::Interactive(p) = &mut planner {
                 p.set_operator_state(state);
             }
         }
+        let before = contact_counts(&planner);
         let p = planner.get();
         for _ in 0..cfg.iterations_per_tick {
             p.step();
         }
+        if let Some(k) = inside {
+            let after = contact_counts(&planner);
+            tallies[k].contact_drawn += after.0 - before.0;
+            tallies[k].contact_accepted += after.1 - before.1;
+        }
         t += 1;
     }
+    for node in planner.get().base().roadmap.nodes() {
+        if node.source == NodeSource::Operator {
+            let at: Point3<Real> = node.config.translation.vector.into();
+            if let Some(k) = scene.passages.iter().position(|p| p.contains(&at)) {
+                tallies[k].operator_nodes += 1;
+            }
+        }
+    }
+    result.passage_tallies = tallies;
     result.route_reached = route_fraction(&scene, reached);
     result.passages_passed = passages.passed();
     // Without a device there is no part moving through the scene.
@@ -312,6 +348,14 @@ pub fn run(cfg: &RunConfig) -> anyhow::Result<RunResult> {
     Ok(result)
 }
 
+/// The interactive planner's contact samples so far: drawn, added.
+fn contact_counts(planner: &AnyPlanner) -> (u64, u64) {
+    match planner {
+        AnyPlanner::Interactive(p) => (p.counters().contact.drawn, p.counters().contact.accepted),
+        _ => (0, 0),
+    }
+}
+
 /// The arm, its operator and the operator state, stepped together.
 struct Device {
     arm: VirtualArm,
@@ -334,6 +378,7 @@ impl Device {
         };
         let mut params = ArmParams::for_scene(scene);
         params.feedback = cfg.operator.feedback();
+        params.proxy.report_out_of_surface = !cfg.sunk_proxy;
         Ok(Device {
             arm: VirtualArm::new(world, params, scene.start)?,
             operator: cfg
@@ -435,6 +480,7 @@ mod tests {
             seed,
             cap,
             keep_first_plane: false,
+            sunk_proxy: false,
             iterations_per_tick: ITERATIONS_PER_TICK,
         })
         .unwrap()

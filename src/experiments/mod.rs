@@ -5,11 +5,12 @@
 //!   one process on a virtual clock.
 //! - [`realtime`]: the same run on the wall clock, with the planner daemon
 //!   and the arm over loopback.
-//! - [`scenarios`]: the rows of each table.
+//! - [`scenarios`]: the rows of each table; [`passage`]: issue 22's rows.
 //! - [`report`]: medians and spreads, the printed tables, CSV, OMPL's
 //!   benchmark log and SVG plots.
 
 pub mod lockstep;
+pub mod passage;
 pub mod realtime;
 pub mod report;
 pub mod scenarios;

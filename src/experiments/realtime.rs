@@ -60,6 +60,9 @@ pub fn unsupported(row: &Row) -> Option<&'static str> {
     if row.keep_first_plane {
         return Some("the paper's contact rule, which the daemon does not take");
     }
+    if s.extensions != hrrtc_core::contact::Extensions::default() || row.sunk_proxy {
+        return Some("an ablation of the extensions or the proxy, which the daemon does not take");
+    }
     None
 }
 

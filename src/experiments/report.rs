@@ -104,7 +104,7 @@ pub fn table(title: &str, rows: &[Row], summaries: &[Summary], cap: f64) -> Stri
 }
 
 /// The columns of the runs' CSV, in order: one line per run.
-const RUN_COLUMNS: [&str; 29] = [
+const RUN_COLUMNS: [&str; 37] = [
     "scenario",
     "scene",
     "alpha",
@@ -134,6 +134,14 @@ const RUN_COLUMNS: [&str; 29] = [
     "trajectory_broken",
     "passages_passed",
     "passages",
+    "projected_drawn",
+    "projected_accepted",
+    "projected_mean_mm",
+    "projected_max_mm",
+    "projected_mean_deg",
+    "projected_max_deg",
+    "operator_nodes_in_passages",
+    "contact_in_passages",
 ];
 
 /// One line per run, in [`RUN_COLUMNS`].
@@ -172,7 +180,7 @@ fn quoted(field: &str) -> String {
 }
 
 /// A run's fields in [`RUN_COLUMNS`], formatted as the file has them.
-fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 29] {
+fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 37] {
     let c = &x.counters;
     let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
     [
@@ -205,7 +213,42 @@ fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 29] {
         x.trajectory_broken.to_string(),
         x.passages_passed.to_string(),
         x.passages.to_string(),
+        c.projected.drawn.to_string(),
+        c.projected.accepted.to_string(),
+        format!(
+            "{:.3}",
+            mean(c.projected_um_sum, c.projected.accepted) / 1.0e3
+        ),
+        format!("{:.3}", c.projected_um_max as f64 / 1.0e3),
+        format!(
+            "{:.3}",
+            mean(c.projected_mdeg_sum, c.projected.accepted) / 1.0e3
+        ),
+        format!("{:.3}", c.projected_mdeg_max as f64 / 1.0e3),
+        joined(
+            x.passage_tallies
+                .iter()
+                .map(|t| t.operator_nodes.to_string()),
+        ),
+        joined(
+            x.passage_tallies
+                .iter()
+                .map(|t| format!("{}/{}", t.contact_accepted, t.contact_drawn)),
+        ),
     ]
+}
+
+fn mean(sum: u64, n: u64) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        sum as f64 / n as f64
+    }
+}
+
+/// Per-passage values in one field, in the passages' order: `a|b|c`.
+fn joined(values: impl Iterator<Item = String>) -> String {
+    values.collect::<Vec<_>>().join("|")
 }
 
 /// OMPL's benchmark log: one "planner" per row, one run line per seed.

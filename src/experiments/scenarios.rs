@@ -2,7 +2,7 @@
 //! with the paper's own numbers beside them (section V).
 
 use hrrtc_core::contact::EllipseParams;
-use hrrtc_core::contact::{Alpha, InteractiveSettings};
+use hrrtc_core::contact::{Alpha, Extensions, InteractiveSettings};
 use hrrtc_core::contact::{ShooterKind, ShooterParams};
 
 use super::lockstep::{Operator, PlannerKind};
@@ -34,6 +34,11 @@ pub enum Table {
     /// planes: α across its range, I-RRT-C, and the 6D mouse.
     #[value(name = "person-compare")]
     PersonCompare,
+    /// Issue 22's rows: H-RRT-C with the person and the oracle on both
+    /// paper scenes, each of hrrtc's extensions of Algorithm 2 taken away
+    /// in turn, the paper's algorithm on the sunk proxy (hrrtc before
+    /// them), and the oracle runs that chose the random share in contact.
+    Passage,
 }
 
 /// Who holds the device in a table's operator rows (`hrrtc bench
@@ -84,6 +89,9 @@ pub struct Row {
     /// The paper's contact rule: keep the episode's first plane whatever
     /// the part touches next (hrrtc moves to the surface touched now).
     pub keep_first_plane: bool,
+    /// The arm reports its sunk spring-damper proxy, as before issue 22,
+    /// instead of the pose out of the surface.
+    pub sunk_proxy: bool,
     pub paper: Option<Paper>,
 }
 
@@ -108,10 +116,11 @@ fn interactive(
         shooter_params,
         ellipse,
         device_min_motion: None,
+        extensions: Extensions::default(),
     })
 }
 
-fn hrrtc(scene: &'static str, alpha: f64, p: Option<Paper>) -> Row {
+pub(super) fn hrrtc(scene: &'static str, alpha: f64, p: Option<Paper>) -> Row {
     Row {
         label: "H-RRT-C".into(),
         scene,
@@ -124,6 +133,7 @@ fn hrrtc(scene: &'static str, alpha: f64, p: Option<Paper>) -> Row {
         ),
         operator: Operator::Haptic,
         keep_first_plane: false,
+        sunk_proxy: false,
         paper: p,
     }
 }
@@ -143,6 +153,7 @@ fn haptic_irrtc(scene: &'static str) -> Row {
         ),
         operator: Operator::Haptic,
         keep_first_plane: false,
+        sunk_proxy: false,
         paper: None,
     }
 }
@@ -156,6 +167,7 @@ fn birrt(scene: &'static str) -> Row {
         planner: PlannerKind::BiRrt,
         operator: Operator::None,
         keep_first_plane: false,
+        sunk_proxy: false,
         paper: None,
     }
 }
@@ -169,6 +181,7 @@ fn alone(scene: &'static str, operator: Operator, who: &str) -> Row {
         planner: PlannerKind::Trajectory,
         operator,
         keep_first_plane: false,
+        sunk_proxy: false,
         paper: None,
     }
 }
@@ -185,11 +198,12 @@ pub fn rows(table: Table) -> Vec<Row> {
         Table::OperatorAlone => operator_alone(),
         Table::Person => person(),
         Table::PersonCompare => person_compare(),
+        Table::Passage => super::passage::rows(),
     }
 }
 
 /// The paper's two scenes, where the operator rows run.
-const PAPER_SCENES: [&str; 2] = ["crossing_planes", "narrow_tunnels"];
+pub(super) const PAPER_SCENES: [&str; 2] = ["crossing_planes", "narrow_tunnels"];
 
 /// Table I: narrow tunnels, H-RRT-C against α; α = 1 is plain BiRRT.
 fn table_one() -> Vec<Row> {
@@ -219,6 +233,7 @@ fn table_two() -> Vec<Row> {
             planner: PlannerKind::Rrt,
             operator: Operator::None,
             keep_first_plane: false,
+            sunk_proxy: false,
             paper: paper(8037.0, 6919, 13836),
         },
         Row {
@@ -272,6 +287,7 @@ fn ablation() -> Vec<Row> {
         ),
         operator: Operator::Haptic,
         keep_first_plane: false,
+        sunk_proxy: false,
         paper: None,
     };
     let e = EllipseParams::default();
@@ -309,11 +325,13 @@ fn ablation() -> Vec<Row> {
             planner: interactive(alpha, ShooterKind::Irrtc, base, EllipseParams::default()),
             operator: Operator::Haptic,
             keep_first_plane: false,
+            sunk_proxy: false,
             paper: None,
         },
         Row {
             label: "keeping the first contact plane (the paper's rule)".into(),
             keep_first_plane: true,
+            sunk_proxy: false,
             ..with("", e, false)
         },
         Row {
@@ -325,6 +343,7 @@ fn ablation() -> Vec<Row> {
             label: "narrow tunnels: keeping the first contact plane".into(),
             scene: "narrow_tunnels",
             keep_first_plane: true,
+            sunk_proxy: false,
             ..with("", e, false)
         },
     ]
@@ -377,6 +396,7 @@ fn operator_alone() -> Vec<Row> {
                     ),
                     operator: Operator::Person,
                     keep_first_plane: false,
+                    sunk_proxy: false,
                     paper: None,
                 },
             ]

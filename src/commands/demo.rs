@@ -310,6 +310,11 @@ fn print_summary(summary: &Summary, report: &NetReport, time_limit: f64) {
             c.drawn, c.accepted, c.rejected
         );
     }
+    let (p, m) = (&s.sources.projected, &s.projection);
+    println!(
+        "  of the operator's, projected out of contact: {} ({} added), moved {:.2} mm and {:.2}° on average, at most {:.2} mm and {:.2}°",
+        p.drawn, p.accepted, m.mean_mm, m.mean_deg, m.max_mm, m.max_deg
+    );
     let servo = &report.servo;
     println!(
         "arm: {} servo ticks in {:.1} s ({} overruns)",

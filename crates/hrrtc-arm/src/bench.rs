@@ -42,8 +42,37 @@ pub struct SceneBench {
     /// Tick cost pressing 8 N into the nearest obstacle (µs); None without
     /// obstacles.
     pub press: Option<Summary>,
+    /// The same press, the arm reporting its sunk proxy rather than the
+    /// pose out of the surface (µs).
+    pub press_sunk: Option<Summary>,
     /// Contact points during the press (mean).
     pub press_points: f64,
+}
+
+/// Times up to 3,000 ticks pressing 8 N into the obstacle nearest the
+/// start (µs per tick), and the mean number of contact points; `None`
+/// without obstacles.
+fn press_cost(
+    world: &Arc<ArmWorld>,
+    scene: &Scene,
+    params: &ArmParams,
+    ticks: usize,
+) -> Result<(Option<Summary>, f64), BenchError> {
+    let Some((pose, push)) = near_obstacle(world, scene) else {
+        return Ok((None, 0.0));
+    };
+    let mut arm = VirtualArm::new(world.clone(), params.clone(), pose)?;
+    let mut op = StillOperator::pushing(push * 8.0);
+    let n = ticks.min(3000);
+    let mut points = 0usize;
+    let mut cost = Vec::with_capacity(n);
+    for _ in 0..n {
+        let t = Instant::now();
+        let s = arm.step(&mut op);
+        cost.push(t.elapsed().as_secs_f64() * 1e6);
+        points += s.contact.map_or(0, |c| c.points);
+    }
+    Ok((Some(Summary::of(&cost)), points as f64 / n as f64))
 }
 
 /// Builds the scene's world and times `ticks` lockstep ticks of each
@@ -67,23 +96,12 @@ pub fn bench_scene(
     let mut op = RouteOperator::new(route, scene.space.radius, RouteParams::default(), seed);
     let (route_cost, contact) = timed(&mut arm, &mut op, ticks);
 
-    let (press, press_points) = match near_obstacle(&world, scene) {
-        Some((pose, push)) => {
-            let mut arm = VirtualArm::new(world.clone(), params, pose)?;
-            let mut op = StillOperator::pushing(push * 8.0);
-            let n = ticks.min(3000);
-            let mut points = 0usize;
-            let mut cost = Vec::with_capacity(n);
-            for _ in 0..n {
-                let t = Instant::now();
-                let s = arm.step(&mut op);
-                cost.push(t.elapsed().as_secs_f64() * 1e6);
-                points += s.contact.map_or(0, |c| c.points);
-            }
-            (Some(Summary::of(&cost)), points as f64 / n as f64)
-        }
-        None => (None, 0.0),
-    };
+    let (press, press_points) = press_cost(&world, scene, &params, ticks)?;
+    // The same press reporting the sunk proxy: what the pose out of the
+    // surface (`surface_pose`) costs a tick.
+    let mut sunk = params.clone();
+    sunk.proxy.report_out_of_surface = false;
+    let (press_sunk, _) = press_cost(&world, scene, &sunk, ticks)?;
     Ok((
         SceneBench {
             scene: scene.name.clone(),
@@ -94,6 +112,7 @@ pub fn bench_scene(
             route: route_cost,
             route_contact: contact,
             press,
+            press_sunk,
             press_points,
         },
         world,

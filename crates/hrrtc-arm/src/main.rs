@@ -387,7 +387,12 @@ fn bench(args: &Args, scenes: &[PathBuf]) -> Result<()> {
             b.route
         );
         match &b.press {
-            Some(p) => println!("  press tick ({:.0} contact points): {p}", b.press_points),
+            Some(p) => {
+                println!("  press tick ({:.0} contact points): {p}", b.press_points);
+                if let Some(q) = &b.press_sunk {
+                    println!("  press tick reporting the sunk proxy: {q}");
+                }
+            }
             None => println!("  press tick: no obstacles"),
         }
         last = Some((scene, world));

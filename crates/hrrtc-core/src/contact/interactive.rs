@@ -490,7 +490,10 @@ impl Planner for InteractivePlanner {
     /// Algorithm 2, one turn of its loop: contact sampling in contact
     /// (lines 2–4), otherwise the draw a (line 6) picks machine mode, a
     /// random configuration (lines 7–9), or human mode, q_device (lines
-    /// 10–12).
+    /// 10–12). With the extensions, the draw a is taken in contact too, and
+    /// a human iteration offers q_device when it moved, else a contact
+    /// sample in contact and a random one outside (see the module
+    /// documentation). Each iteration draws one sample, or is idle.
     fn step(&mut self) {
         if self.birrt.base().solved() {
             return;

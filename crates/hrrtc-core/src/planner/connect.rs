@@ -34,7 +34,7 @@ impl PlannerBase {
     /// Add_Tree with greedy connection: inserts `q` if it is free and in
     /// bounds, and joins it to each other component through one of its `k`
     /// nearest nodes, or, with `local` and a close component, through a
-    /// projected midpoint.
+    /// local plan (see [`Self::local_plan`]).
     pub fn add_configuration_greedy(
         &mut self,
         q: &Config,
@@ -126,9 +126,8 @@ impl PlannerBase {
                 .ok()
                 .map(|p| p.config)
         };
-        [Some(turn_first), Some(move_first)]
+        [turn_first, move_first]
             .into_iter()
-            .flatten()
             .chain(std::iter::once_with(projected).flatten())
             .find(|m| {
                 self.problem.space.contains(m)

@@ -276,6 +276,17 @@ mod tests {
     use crate::na::Isometry3;
     use crate::space::ConfigSpace;
 
+    /// The validator of `world` for the 0.1 m cube (radius 0.0866 m) in a
+    /// 2 m box, δ = 3 mm: a margin of 1.5 mm.
+    fn validator(world: &CollisionWorld) -> Validator {
+        let space = ConfigSpace::new(
+            Point3::new(-1.0, -1.0, -1.0),
+            Point3::new(1.0, 1.0, 1.0),
+            0.0866,
+        );
+        Validator::new(world, space, 0.003)
+    }
+
     /// A slot 10 mm wider than the 0.1 m cube (5 mm a side) between two
     /// walls, along x; δ = 3 mm, so the validator's margin is 1.5 mm.
     fn slot() -> (CollisionWorld, Validator) {
@@ -283,12 +294,7 @@ mod tests {
             ([1.0, 0.2, 0.4], [0.0, 0.155, 0.0]),
             ([1.0, 0.2, 0.4], [0.0, -0.155, 0.0]),
         ]);
-        let space = ConfigSpace::new(
-            Point3::new(-1.0, -1.0, -1.0),
-            Point3::new(1.0, 1.0, 1.0),
-            0.0866,
-        );
-        let validator = Validator::new(&world, space, 0.003);
+        let validator = validator(&world);
         (world, validator)
     }
 
@@ -334,12 +340,7 @@ mod tests {
     #[test]
     fn a_part_sunk_into_a_floor_is_lifted_out() {
         let world = boxes(&[([1.0, 1.0, 0.2], [0.0, 0.0, -0.15])]);
-        let space = ConfigSpace::new(
-            Point3::new(-1.0, -1.0, -1.0),
-            Point3::new(1.0, 1.0, 1.0),
-            0.0866,
-        );
-        let validator = Validator::new(&world, space, 0.003);
+        let validator = validator(&world);
         // The cube's bottom face 2 mm below the floor's top (z = −0.05).
         let q = Isometry3::translation(0.0, 0.0, -0.002);
         let p = Projector::new(&world, 0.0015, 0.0866, ProjectionMode::Translation)
@@ -357,12 +358,7 @@ mod tests {
             ([1.0, 0.2, 0.4], [0.0, 0.149, 0.0]),
             ([1.0, 0.2, 0.4], [0.0, -0.149, 0.0]),
         ]);
-        let space = ConfigSpace::new(
-            Point3::new(-1.0, -1.0, -1.0),
-            Point3::new(1.0, 1.0, 1.0),
-            0.0866,
-        );
-        let validator = Validator::new(&world, space, 0.003);
+        let validator = validator(&world);
         let r = Projector::new(&world, 0.0015, 0.0866, ProjectionMode::Full)
             .project(&Isometry3::identity(), &validator);
         assert!(r.is_err(), "{r:?}");

@@ -32,9 +32,11 @@ pub const LOCAL_PLAN_REACH: Real = 0.2;
 
 impl PlannerBase {
     /// Add_Tree with greedy connection: inserts `q` if it is free and in
-    /// bounds, and joins it to each other component through one of its `k`
-    /// nearest nodes, or, with `local` and a close component, through a
-    /// local plan (see [`Self::local_plan`]).
+    /// bounds, and joins it to each other component through the first of
+    /// its `k` nearest nodes whose edge is valid, or, with `local` and a
+    /// close component, through a local plan (see [`Self::local_plan`]).
+    /// With `k` the planner's `connect_neighbors` and no `local`, this is
+    /// [`PlannerBase::add_configuration`], the paper's Add_Tree.
     pub fn add_configuration_greedy(
         &mut self,
         q: &Config,
@@ -54,7 +56,7 @@ impl PlannerBase {
             if self.joined(c, node) {
                 continue;
             }
-            let near = self.roadmap.nearest_k_in(c, q, k.max(1));
+            let near = self.roadmap.nearest_k_in(c, q, k);
             if self.join_straight(&near, node) {
                 connections += 1;
                 continue;
@@ -71,8 +73,8 @@ impl PlannerBase {
         }
     }
 
-    /// Whether component `c` is (now) the component of `node`: components
-    /// merge as the loop goes, so one listed earlier may be it already.
+    /// Whether component `c` need not be tried: it is `node`'s own, or it
+    /// has merged into another since the list of components was taken.
     fn joined(&self, c: ComponentId, node: NodeId) -> bool {
         self.roadmap.component_size(c) == 0 || self.roadmap.component_of(node) == c
     }
@@ -81,9 +83,6 @@ impl PlannerBase {
     fn join_straight(&mut self, near: &[(NodeId, Real)], node: NodeId) -> bool {
         let q = *self.roadmap.config(node);
         for &(n, _) in near {
-            if self.roadmap.same_component(n, node) {
-                return true;
-            }
             if self.validator.edge_is_valid(self.roadmap.config(n), &q) {
                 self.roadmap.connect(n, node);
                 return true;

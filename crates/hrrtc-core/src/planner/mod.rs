@@ -200,38 +200,8 @@ impl PlannerBase {
     /// every node is a configuration of the problem.
     /// `source` is where `q` came from (the operator, the contact shooter).
     pub fn add_configuration(&mut self, q: &Config, source: NodeSource) -> Added {
-        if !self.problem.space.contains(q) || !self.validator.is_free(q) {
-            return Added {
-                node: None,
-                connections: 0,
-            };
-        }
-        let node = self.roadmap.add_node(*q, source);
-        let mut connections = 0;
-        for c in self.roadmap.component_ids() {
-            if c == self.roadmap.component_of(node) {
-                continue;
-            }
-            // Components merge as we go: a component listed before may have
-            // joined the new node's already.
-            for (near, _) in self
-                .roadmap
-                .nearest_k_in(c, q, self.settings.connect_neighbors)
-            {
-                if self.roadmap.same_component(near, node) {
-                    break;
-                }
-                if self.validator.edge_is_valid(self.roadmap.config(near), q) {
-                    self.roadmap.connect(near, node);
-                    connections += 1;
-                    break;
-                }
-            }
-        }
-        Added {
-            node: Some(node),
-            connections,
-        }
+        let k = self.settings.connect_neighbors;
+        self.add_configuration_greedy(q, source, k, None)
     }
 
     /// RRT's extension: steers from node `from` towards `target` (no farther

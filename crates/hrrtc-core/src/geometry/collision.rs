@@ -221,6 +221,10 @@ pub struct SceneContact {
 /// the face that faces the part instead.
 pub const FEATURE_GAP: Real = 1.0e-4;
 
+/// Faces within this distance (metres) of a contact point meet there
+/// ([`CollisionWorld::surface_normal`]).
+pub const SURFACE_POINT: Real = 1.0e-5;
+
 /// Closest pairs within this much (metres) of the smallest distance are
 /// ties, decided for the face that faces the part best (a part lying on a
 /// face next to its edge is as close to the side face's edge).
@@ -431,6 +435,73 @@ impl CollisionWorld {
                 pair.distance as Real
             },
         })
+    }
+
+    /// The normal of the surface at contact `c`, stable as the gap closes.
+    /// Where the part lies on faces of the obstacle (some closest pair is
+    /// inside a face), the mean of those faces' outward normals; where it
+    /// touches only an edge or a corner (a part's corner above a ridge),
+    /// the mean of every face that meets there: the bisector of a ridge.
+    /// `contacts` switches on an edge from the direction to the part to one
+    /// face's normal below [`FEATURE_GAP`], which turns a sampling plane by
+    /// 45° over a 90° ridge at micrometre gaps; this does not depend on the
+    /// gap. A box that the part penetrates keeps the depth's normal.
+    pub fn surface_normal(&self, q: &Config, c: &SceneContact) -> Unit<Vector3<Real>> {
+        let o = &self.obstacles[c.obstacle];
+        if c.distance < 0.0 {
+            return c.normal;
+        }
+        let local = o.pose.inverse_transform_point(&c.point_on_obstacle);
+        let towards = o.pose.inverse_transform_point(&c.point_on_part) - local;
+        let part = o
+            .pose
+            .inverse_transform_point(&Point3::from(q.translation.vector))
+            - local;
+        // Faces of an open surface are turned towards the part.
+        let side = to_v(&Point3::from(if towards.norm() > FEATURE_GAP {
+            towards
+        } else {
+            part
+        }));
+        let outward = |t: &td::Tri| {
+            td::normal(t).map(|n| {
+                if o.solid.closed || n.dot(&side) >= 0.0 {
+                    n
+                } else {
+                    -n
+                }
+            })
+        };
+        let mut faces: Vec<td::V> = Vec::new();
+        // A face split into several triangles counts once.
+        let add = |faces: &mut Vec<td::V>, n: Option<td::V>| {
+            if let Some(n) = n.filter(|n| !faces.iter().any(|f| f.dot(n) > 1.0 - 1.0e-6)) {
+                faces.push(n);
+            }
+        };
+        let reach = c.distance.max(0.0) + SURFACE_POINT;
+        let relative = o.pose.inv_mul(q);
+        for pair in mesh_pair::within_pairs(&self.part.tree, &relative, &o.solid.tree, reach) {
+            let t = triangle(&o.solid.tree, pair.triangles.1);
+            if barycentric(&t, &pair.on_b).iter().all(|&w| w > 1.0e-6) {
+                add(&mut faces, outward(&t));
+            }
+        }
+        if faces.is_empty() {
+            let p = to_v(&local);
+            for i in o.solid.tree.near_point(&local, SURFACE_POINT) {
+                let t = triangle(&o.solid.tree, i);
+                if (td::closest_on_triangle(&p, &t) - p).norm() <= SURFACE_POINT as f64 {
+                    add(&mut faces, outward(&t));
+                }
+            }
+        }
+        let sum: td::V = faces.iter().sum();
+        if sum.norm() < 1.0e-9 {
+            return c.normal;
+        }
+        let n = sum / sum.norm();
+        Unit::new_normalize(o.pose.rotation * Vector3::new(n.x as Real, n.y as Real, n.z as Real))
     }
 
     /// The closest pair of the part's and `o`'s triangles, ties decided for

@@ -117,6 +117,31 @@ impl ObbTree {
         self.triangles[i as usize]
     }
 
+    /// The triangles whose boxes come within `radius` of `p` (the mesh's
+    /// frame): the candidates for the faces that meet at a point of the
+    /// surface.
+    pub fn near_point(&self, p: &Point3<Real>, radius: Real) -> Vec<u32> {
+        let mut out = Vec::new();
+        if self.nodes.is_empty() {
+            return out;
+        }
+        let mut stack = vec![0u32];
+        while let Some(i) = stack.pop() {
+            let node = &self.nodes[i as usize];
+            let local = node.obb.axes.transpose() * (p.coords - node.obb.center);
+            let outside = (local.abs() - node.obb.half).sup(&Vector3::zeros());
+            if outside.norm() > radius {
+                continue;
+            }
+            if node.leaf {
+                out.push(node.child);
+            } else {
+                stack.extend([node.child, node.child + 1]);
+            }
+        }
+        out
+    }
+
     pub fn len(&self) -> usize {
         self.triangles.len()
     }

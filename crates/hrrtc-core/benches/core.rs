@@ -1,7 +1,8 @@
 //! The core's speed: collision checks, nearest-neighbour scaling, planner
 //! iterations and BiRRT solve times. `cargo bench -p hrrtc-core --bench core`
 //! prints the tables recorded in docs/BENCHMARKS.md; pass scene names (or
-//! `nn`, `collision`, `iterations`, `contact`, `meshes`, `solve`) to run a part.
+//! `nn`, `collision`, `iterations`, `contact`, `meshes`, `contact-rates`,
+//! `solve`) to run a part.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -309,6 +310,148 @@ fn shooters(
     }
 }
 
+/// Contact draws per second and their acceptance, one plane against
+/// multi-surface, where the part touches a surface on each shipped scene
+/// with contact: the cube on wall_hole's wall, the bar in narrow_tunnels'
+/// tube, the peg on the rim of peg_in_hole's hole, the ring on the open
+/// ring. A 3 N push into the surface, sliding at 2 mm per reading.
+fn contact_rates() {
+    use hrrtc_core::contact::{ContactDetector, ContactShooter, DeviceReading, Draw};
+    use hrrtc_core::contact::{
+        EllipseParams, OperatorState, ShooterKind, ShooterParams, DEFAULT_CONTACT_THRESHOLD,
+    };
+    use hrrtc_core::na::{Translation3, UnitQuaternion, Vector3};
+    use hrrtc_core::validation::Validator;
+    use hrrtc_core::Config;
+
+    println!("## Contact draws (3 N push; draws per second of one core)");
+    println!("| scene | where | triangles | shooter | draws/s | accepted | touched | state update (µs) |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let at = |x: f32, y: f32, z: f32, r: UnitQuaternion<f32>| {
+        Config::from_parts(Translation3::new(x, y, z), r)
+    };
+    let id = UnitQuaternion::identity();
+    let cases = [
+        (
+            "wall_hole",
+            "the cube on the wall",
+            at(-0.0755, -0.2, -0.2, id),
+            Vector3::x(),
+        ),
+        (
+            "narrow_tunnels",
+            "the bar on the tube's floor",
+            at(-0.25, 0.0, -0.004, id),
+            -Vector3::z(),
+        ),
+        (
+            "peg_in_hole",
+            "the peg on the hole's rim",
+            at(0.045, 0.0, 0.0805, id),
+            -Vector3::z(),
+        ),
+        (
+            "ring_puzzle",
+            "the ring on the open ring",
+            at(
+                -0.09,
+                0.0,
+                0.0,
+                UnitQuaternion::from_quaternion(hrrtc_core::na::Quaternion::new(
+                    0.0, 0.0, -0.7071068, 0.7071068,
+                )),
+            ),
+            Vector3::x(),
+        ),
+    ];
+    for (name, what, pose, push) in cases {
+        let scene = Scene::load(scenes_dir().join(format!("{name}.toml"))).unwrap();
+        let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
+        let mut state = OperatorState::update(
+            None,
+            &DeviceReading {
+                pose,
+                force: push * 3.0,
+            },
+            &detector,
+            &EllipseParams::default(),
+        )
+        .unwrap();
+        let Some(mut contact) = state.contact else {
+            println!("| {name} | {what}: not in contact | | | | | | |");
+            continue;
+        };
+        contact.delta_p = pose.rotation * Vector3::new(0.002, 0.0, 0.0);
+        state.contact = Some(contact);
+        let ellipse = state.ellipse.unwrap();
+        // The operator state's update in contact: the touched set's exact
+        // contact queries, once per device reading.
+        let t = Instant::now();
+        let updates = 200;
+        for _ in 0..updates {
+            std::hint::black_box(
+                OperatorState::update(
+                    Some(&state),
+                    &DeviceReading {
+                        pose,
+                        force: push * 3.0,
+                    },
+                    &detector,
+                    &EllipseParams::default(),
+                )
+                .unwrap(),
+            );
+        }
+        let update_us = t.elapsed().as_secs_f64() / updates as f64 * 1e6;
+        let triangles: usize = scene
+            .world
+            .obstacles
+            .iter()
+            .map(|o| o.solid.tree.len())
+            .sum();
+        let validator = Validator::for_scene(&scene, scene.resolution.unwrap_or(0.005));
+        for multi in [false, true] {
+            let shooter = ContactShooter::new(
+                ShooterKind::Hrrtc,
+                ShooterParams::default(),
+                &scene.world,
+                &validator,
+            );
+            let shooter = if multi {
+                shooter.with_multi_surface(scene.space.radius)
+            } else {
+                shooter
+            };
+            let draw = Draw {
+                contact: &contact,
+                ellipse: Some(&ellipse),
+                touched: &state.touched,
+                scale: 1.0,
+            };
+            let mut rng = Rng::new(1);
+            let (mut n, mut ok) = (0u64, 0u64);
+            let t = Instant::now();
+            while t.elapsed() < Duration::from_secs(2) {
+                for _ in 0..50 {
+                    n += 1;
+                    ok += shooter
+                        .shoot_in(&draw, &pose, &validator, &mut rng)
+                        .outcome
+                        .is_ok() as u64;
+                }
+            }
+            let s = t.elapsed().as_secs_f64();
+            println!(
+                "| {name} | {what} | {triangles} | {} | {:.0} | {:.1}% | {} | {update_us:.1} |",
+                if multi { "multi-surface" } else { "one plane" },
+                n as f64 / s,
+                100.0 * ok as f64 / n as f64,
+                state.touched.len()
+            );
+        }
+    }
+}
+
 /// Configurations of a mesh scene: uniform in the bounds, or along its route
 /// with noise (σ 5 mm, 3° per axis): the part in the passage, the meshes
 /// interlocked.
@@ -424,6 +567,9 @@ fn main() {
     if want("meshes") {
         meshes();
     }
+    if want("contact-rates") {
+        contact_rates();
+    }
     let scenes: Vec<String> = args
         .iter()
         .filter(|a| {
@@ -433,6 +579,7 @@ fn main() {
                 "iterations",
                 "contact",
                 "meshes",
+                "contact-rates",
                 "solve",
             ]
             .contains(&a.as_str())

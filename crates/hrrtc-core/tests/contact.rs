@@ -10,7 +10,7 @@ use hrrtc_core::contact::{
     tangent_of, Contact, ContactDetector, DeviceReading, OperatorState, DEFAULT_CONTACT_THRESHOLD,
 };
 use hrrtc_core::contact::{Alpha, Extensions, InteractivePlanner, InteractiveSettings};
-use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams};
+use hrrtc_core::contact::{ContactShooter, ShooterKind, ShooterParams, Touched};
 use hrrtc_core::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use hrrtc_core::planner::{self, BiRrt, Limits, Planner, PlannerSettings, Problem};
 use hrrtc_core::rng::Rng;
@@ -525,6 +525,7 @@ fn alpha_one_is_birrt_with_the_same_seed() {
         q_device: parked,
         contact: None,
         ellipse: None,
+        touched: Touched::EMPTY,
     }));
     let forever = std::time::Duration::from_secs(3600);
     assert!(planner::run(&mut b, limits, forever, |_, _| {}));
@@ -578,6 +579,7 @@ fn alpha_zero_takes_only_the_operator_and_skips_an_unchanged_device() {
                 q_device: q,
                 contact: None,
                 ellipse: None,
+                touched: Touched::EMPTY,
             }));
             p.step();
             p.step(); // the same q_device again: skipped
@@ -790,6 +792,7 @@ fn at_rest(alpha: f64) -> InteractivePlanner {
         q_device: scene.start,
         contact: None,
         ellipse: None,
+        touched: Touched::EMPTY,
     }));
     for _ in 0..100 {
         p.step();

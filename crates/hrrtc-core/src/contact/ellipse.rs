@@ -105,6 +105,15 @@ impl Ellipse {
         Unit::new_unchecked(self.normal.cross(&self.major_axis))
     }
 
+    /// The same ellipse with both axes times `scale` (the adaptive spread).
+    pub fn scaled(&self, scale: Real) -> Ellipse {
+        Ellipse {
+            semi_major: self.semi_major * scale,
+            semi_minor: self.semi_minor * scale,
+            ..*self
+        }
+    }
+
     /// A point drawn uniformly over the ellipse's area.
     pub fn sample(&self, rng: &mut Rng) -> Point3<Real> {
         let r = rng.uniform().sqrt() as Real;

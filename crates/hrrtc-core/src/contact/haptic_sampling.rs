@@ -9,16 +9,21 @@
 //! sees is always the one the planner draws in.
 
 use super::operator::OperatorState;
-use super::shooter::{ContactShooter, Shot};
+use super::shooter::{ContactShooter, Draw, Shot};
 use crate::rng::Rng;
 use crate::validation::Validator;
+use crate::Real;
 
 /// Algorithm 1: one contact configuration drawn for the operator state
 /// `state`, or `None` out of contact (line 1). The shot says where in the
-/// plane it was drawn and whether it settled in the contact band.
+/// plane it was drawn and whether it settled in the contact band. `scale`
+/// is hrrtc's adaptive spread (the ellipse and the orientation spread times
+/// it; 1 is the paper's), and a multi-surface shooter keeps every surface
+/// of `state.touched`.
 pub fn haptic_sampling(
     state: &OperatorState,
     shooter: &ContactShooter,
+    scale: Real,
     validator: &Validator,
     rng: &mut Rng,
 ) -> Option<Shot> {
@@ -28,5 +33,11 @@ pub fn haptic_sampling(
     // (equation 3): the ellipse that arrived with the state.
     let ellipse = state.ellipse.as_ref();
     // Lines 7–8: ContactShooter(φ, θ, f_u) returns q_current.
-    Some(shooter.shoot(contact, ellipse, &state.q_device, validator, rng))
+    let draw = Draw {
+        contact,
+        ellipse,
+        touched: &state.touched,
+        scale,
+    };
+    Some(shooter.shoot_in(&draw, &state.q_device, validator, rng))
 }

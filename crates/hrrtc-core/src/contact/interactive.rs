@@ -31,7 +31,14 @@
 //! - operator and contact nodes connect greedily, islands grow, and an
 //!   operator node blocked at a mouth tries a local plan
 //!   ([`crate::planner::PlannerBase::add_configuration_greedy`]).
+//!
+//! and, from the paper's future work (section VI, issue 23):
+//! - contact samples keep every surface the part touches, not one plane
+//!   ([`super::multi_surface`]);
+//! - their spread follows the acceptance of recent draws, and α rises
+//!   while the operator is stuck ([`super::adaptive`]).
 
+use super::adaptive::{AlphaAdapter, SpreadAdapter};
 use super::ellipse::{Ellipse, EllipseParams};
 use super::haptic_sampling::haptic_sampling;
 use super::operator::OperatorState;
@@ -83,6 +90,20 @@ pub struct Extensions {
     /// nodes try a local plan; `None`: the paper's Add_Tree with the
     /// planner's `connect_neighbors`.
     pub greedy_neighbors: Option<usize>,
+    /// Contact samples keep every touched surface
+    /// ([`super::multi_surface`]); off: the one plane of the paper. Absent
+    /// from settings saved before issue 23, which then had it off, as the
+    /// two below.
+    #[serde(default)]
+    pub multi_surface: bool,
+    /// The contact samples' spread follows their acceptance
+    /// ([`SpreadAdapter`]); off: the paper's fixed spread.
+    #[serde(default)]
+    pub adaptive_spread: bool,
+    /// α rises while the operator is stuck ([`AlphaAdapter`]); off: the
+    /// operator's α throughout.
+    #[serde(default)]
+    pub adaptive_alpha: bool,
 }
 
 /// The share of random iterations while the part is in contact.
@@ -120,6 +141,20 @@ impl Extensions {
             contact_share: ContactShare::None,
             no_idle: false,
             greedy_neighbors: None,
+            multi_surface: false,
+            adaptive_spread: false,
+            adaptive_alpha: false,
+        }
+    }
+
+    /// The planner of issue 22: the extensions on, but contact on one plane
+    /// with the paper's fixed spread and α (the baseline of issue 23's rows).
+    pub fn single_plane() -> Extensions {
+        Extensions {
+            multi_surface: false,
+            adaptive_spread: false,
+            adaptive_alpha: false,
+            ..Extensions::default()
         }
     }
 }
@@ -132,6 +167,9 @@ impl Default for Extensions {
             contact_share: ContactShare::Alpha,
             no_idle: true,
             greedy_neighbors: Some(GREEDY_NEIGHBORS),
+            multi_surface: true,
+            adaptive_spread: true,
+            adaptive_alpha: true,
         }
     }
 }
@@ -249,6 +287,8 @@ pub struct InteractivePlanner {
     last_device: Option<Config>,
     counters: SourceCounters,
     mode: Option<Mode>,
+    spread: SpreadAdapter,
+    progress: AlphaAdapter,
 }
 
 impl InteractivePlanner {
@@ -281,6 +321,11 @@ impl InteractivePlanner {
             world,
             &base.validator,
         );
+        let shooter = if settings.extensions.multi_surface {
+            shooter.with_multi_surface(base.problem.space.radius)
+        } else {
+            shooter
+        };
         let projector = Projector::new(
             world,
             base.settings.resolution / 2.0,
@@ -298,12 +343,17 @@ impl InteractivePlanner {
             last_device: None,
             counters: SourceCounters::default(),
             mode: None,
+            spread: SpreadAdapter::default(),
+            progress: AlphaAdapter::default(),
         })
     }
 
     /// The latest operator state; `None` when there is no device or the link
     /// is stale.
     pub fn set_operator_state(&mut self, state: Option<OperatorState>) {
+        if state.is_none() {
+            self.progress.reset();
+        }
         self.operator = state;
     }
 
@@ -342,12 +392,39 @@ impl InteractivePlanner {
     }
 
     /// The ellipse contact samples are drawn in now, when in contact with
-    /// the H-RRT-C shooter.
+    /// the H-RRT-C shooter: the operator state's, times the adaptive
+    /// spread's scale.
     pub fn ellipse(&self) -> Option<Ellipse> {
         let state = self.operator.as_ref()?;
         (self.mode_for(Some(state)) == Mode::Contact && self.shooter.kind == ShooterKind::Hrrtc)
             .then_some(state.ellipse)
             .flatten()
+            .map(|e| e.scaled(self.spread_scale()))
+    }
+
+    /// The scale of the paper's spread contact samples are drawn with (1
+    /// without the adaptive spread).
+    pub fn spread_scale(&self) -> Real {
+        if self.settings.extensions.adaptive_spread {
+            self.spread.scale()
+        } else {
+            1.0
+        }
+    }
+
+    /// Whether the adaptive α finds the operator stuck now.
+    pub fn operator_stuck(&self) -> bool {
+        self.settings.extensions.adaptive_alpha && self.progress.stuck()
+    }
+
+    /// The α the next draw uses: the operator's, or more while they are
+    /// stuck (with the adaptive α).
+    pub fn effective_alpha(&self) -> Alpha {
+        if self.settings.extensions.adaptive_alpha {
+            self.progress.effective(self.settings.alpha)
+        } else {
+            self.settings.alpha
+        }
     }
 
     /// Lines 2–4 of Algorithm 2: HapticSampling, then Add_Tree.
@@ -361,11 +438,13 @@ impl InteractivePlanner {
         let Some(shot) = haptic_sampling(
             &state,
             &self.shooter,
+            self.spread_scale(),
             &base.validator,
             &mut self.contact_rng,
         ) else {
             return;
         };
+        self.spread.record(shot.outcome.is_ok());
         match shot.outcome {
             Ok(q) if self.insert(&q, NodeSource::Contact).node.is_some() => {
                 self.counters.contact.accepted += 1
@@ -505,9 +584,15 @@ impl Planner for InteractivePlanner {
         }
         let mode = self.mode_for(state.as_ref());
         let ext = self.settings.extensions;
+        if let (true, Some(s)) = (ext.adaptive_alpha, state) {
+            let base = self.birrt.base();
+            self.progress
+                .observe(&s.q_device, base.iterations, &base.problem.space);
+        }
+        let alpha = self.effective_alpha();
         if let (Mode::Contact, Some(s)) = (mode, state) {
             // The extension's α draw in contact, from the same stream.
-            if let Some(c) = ext.contact_share.share(self.settings.alpha) {
+            if let Some(c) = ext.contact_share.share(alpha) {
                 if c.is_machine(self.authority.uniform()) {
                     self.random_iteration();
                     return;
@@ -527,11 +612,11 @@ impl Planner for InteractivePlanner {
         // draws does not depend on when the operator was present.
         let a = self.authority.uniform();
         match state {
-            Some(s) if mode == Mode::Operator && !self.settings.alpha.is_machine(a) => {
+            Some(s) if mode == Mode::Operator && !alpha.is_machine(a) => {
                 if self.device_moved(&s.q_device) {
                     self.birrt.base_mut().iterations += 1;
                     self.offer_device(s.q_device);
-                } else if ext.no_idle && self.settings.alpha.get() > 0.0 {
+                } else if ext.no_idle && alpha.get() > 0.0 {
                     // Nothing new from the operator: a machine sample.
                     self.random_iteration();
                 } else {

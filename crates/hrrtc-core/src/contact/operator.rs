@@ -41,6 +41,7 @@
 
 use super::ellipse::{haptic_ellipse, Ellipse, EllipseParams};
 use super::surface::{contact_point, tangent_of, Contact};
+use super::touched::Touched;
 use crate::geometry::collision::CollisionWorld;
 use crate::na::{Point3, Unit, Vector3};
 use crate::{Config, Real};
@@ -72,6 +73,9 @@ pub struct OperatorState {
     /// HapticSampling's ellipse for `contact`: present exactly when
     /// `contact` is.
     pub ellipse: Option<Ellipse>,
+    /// Every surface the part touches (empty out of contact): the
+    /// multi-surface shooter keeps them.
+    pub touched: Touched,
 }
 
 /// The scene queries the operator state needs, prepared once per scene.
@@ -128,8 +132,9 @@ impl ContactDetector {
     }
 
     /// The first contact of an episode: the closest point on the touched
-    /// obstacle and its normal, from parry3d's exact contact query (once per
-    /// episode, so its cost does not matter).
+    /// obstacle and the surface's normal there, stable on edges and ridges
+    /// (`CollisionWorld::surface_normal`), from the exact contact query
+    /// (once per episode, so its cost does not matter).
     fn first_contact(
         &self,
         q: &Config,
@@ -140,7 +145,7 @@ impl ContactDetector {
             .into_iter()
             .filter(|c| c.obstacle == obstacle || c.distance <= 0.0)
             .min_by(|a, b| a.distance.total_cmp(&b.distance))
-            .map(|c| (c.point_on_obstacle, c.normal))
+            .map(|c| (c.point_on_obstacle, self.world.surface_normal(q, &c)))
     }
 }
 
@@ -221,10 +226,16 @@ impl OperatorState {
                 .map_or(0.0, |(_, e)| e.theta);
             haptic_ellipse(&c, sampling, last_theta)
         });
+        let touched = if contact.is_some() {
+            Touched::of(&detector.world, &q, detector.threshold)
+        } else {
+            Touched::EMPTY
+        };
         Ok(OperatorState {
             q_device: q,
             contact,
             ellipse,
+            touched,
         })
     }
 }

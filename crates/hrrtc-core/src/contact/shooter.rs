@@ -18,12 +18,19 @@
 //! surface is not exactly the plane, or another obstacle is near) is pushed
 //! along n_c by bisection, out if it penetrates, in if it floats, until it is
 //! in the band; one that cannot be is rejected, counted by reason.
+//!
+//! With the multi-surface settling ([`ContactShooter::with_multi_surface`],
+//! hrrtc's, issue 23) an H-RRT-C sample keeps every surface the part
+//! touches instead ([`super::multi_surface`]), and every draw may be
+//! narrowed by the adaptive spread's scale ([`Draw::scale`]).
 
 use parry3d::bounding_volume::Aabb;
 use parry3d::query::Ray;
 
 use super::ellipse::Ellipse;
+use super::multi_surface::{MultiSurface, Unsettled};
 use super::surface::{contact_point, tangent_of, Contact, CONTACT_POINT_BAND};
+use super::touched::Touched;
 use crate::geometry::collision::CollisionWorld;
 use crate::na::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use crate::rng::Rng;
@@ -99,6 +106,18 @@ pub struct Shot {
     pub outcome: Result<Config, Rejection>,
 }
 
+/// What one contact draw is made from.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw<'a> {
+    pub contact: &'a Contact,
+    /// HapticSampling's ellipse (H-RRT-C draws nothing without one).
+    pub ellipse: Option<&'a Ellipse>,
+    /// Every surface the part touches.
+    pub touched: &'a Touched,
+    /// The spread's scale ([`super::adaptive::SpreadAdapter`]), in (0, 1].
+    pub scale: Real,
+}
+
 /// The contact shooter of one scene and planner.
 #[derive(Clone)]
 pub struct ContactShooter {
@@ -111,6 +130,8 @@ pub struct ContactShooter {
     /// The obstacles as they are, to look for the face under the part.
     world: CollisionWorld,
     margin: Real,
+    /// The multi-surface settling, when on ([`Self::with_multi_surface`]).
+    multi: Option<MultiSurface>,
 }
 
 impl ContactShooter {
@@ -130,7 +151,20 @@ impl ContactShooter {
             band: world.within(margin + params.tolerance),
             world: world.clone(),
             margin,
+            multi: None,
         }
+    }
+
+    /// The same shooter settling H-RRT-C's samples against every touched
+    /// surface ([`super::multi_surface`]), for a part of radius `radius`.
+    pub fn with_multi_surface(mut self, radius: Real) -> Self {
+        self.multi = Some(MultiSurface::new(
+            &self.world,
+            self.margin,
+            self.params.tolerance,
+            radius,
+        ));
+        self
     }
 
     /// Draws one contact configuration (Algorithm 1, line 7, called from
@@ -145,25 +179,28 @@ impl ContactShooter {
         validator: &Validator,
         rng: &mut Rng,
     ) -> Shot {
+        let draw = Draw {
+            contact,
+            ellipse,
+            touched: &Touched::EMPTY,
+            scale: 1.0,
+        };
+        self.shoot_in(&draw, q_device, validator, rng)
+    }
+
+    /// [`Self::shoot`] for a whole draw: the touched set (kept by the
+    /// multi-surface settling) and the spread's scale (the ellipse's axes
+    /// and the orientation spread times `scale`, 1 for the paper's).
+    pub fn shoot_in(
+        &self,
+        draw: &Draw,
+        q_device: &Config,
+        validator: &Validator,
+        rng: &mut Rng,
+    ) -> Shot {
+        let contact = draw.contact;
         match self.kind {
-            ShooterKind::Hrrtc => {
-                let Some(ellipse) = ellipse else {
-                    return Shot {
-                        point: contact.point,
-                        outcome: Err(Rejection::NoPoint),
-                    };
-                };
-                let point = ellipse.sample(rng);
-                let orientation = if self.params.fixed_orientation {
-                    contact.start_orientation
-                } else {
-                    self.vary(&q_device.rotation, &contact.normal, rng)
-                };
-                Shot {
-                    point,
-                    outcome: self.settle(&point, orientation, contact, validator),
-                }
-            }
+            ShooterKind::Hrrtc => self.shoot_hrrtc(draw, q_device, validator, rng),
             ShooterKind::Irrtc => match plane_point(contact, validator, rng) {
                 Some(point) => Shot {
                     point,
@@ -181,19 +218,67 @@ impl ContactShooter {
         }
     }
 
+    /// H-RRT-C's draw: a point of the (scaled) ellipse, the device
+    /// orientation varied, settled on the plane or, multi-surface, against
+    /// every touched surface (the point's motion in the plane first stripped
+    /// of what the other touched walls constrain).
+    fn shoot_hrrtc(
+        &self,
+        draw: &Draw,
+        q_device: &Config,
+        validator: &Validator,
+        rng: &mut Rng,
+    ) -> Shot {
+        let contact = draw.contact;
+        let Some(ellipse) = draw.ellipse.map(|e| e.scaled(draw.scale)) else {
+            return Shot {
+                point: contact.point,
+                outcome: Err(Rejection::NoPoint),
+            };
+        };
+        let mut point = ellipse.sample(rng);
+        if self.multi.is_some() {
+            let d = draw
+                .touched
+                .free_part(&(point - contact.point), &contact.normal);
+            point = contact.point + d;
+        }
+        let orientation = if self.params.fixed_orientation {
+            contact.start_orientation
+        } else {
+            self.vary(&q_device.rotation, &contact.normal, draw.scale, rng)
+        };
+        let outcome = match &self.multi {
+            Some(m) => {
+                let at = self.placement(&point, orientation, contact);
+                let lift = self.margin + self.params.tolerance / 2.0;
+                m.settle(at(lift), &contact.normal, draw.touched, validator)
+                    .map_err(|u| match u {
+                        Unsettled::OutOfBounds => Rejection::OutOfBounds,
+                        Unsettled::Penetrating => Rejection::Penetrating,
+                        Unsettled::Floating => Rejection::Floating,
+                    })
+            }
+            None => self.settle(&point, orientation, contact, validator),
+        };
+        Shot { point, outcome }
+    }
+
     /// The device orientation turned by a random yaw about n and a smaller
-    /// random tilt about an in-plane axis.
+    /// random tilt about an in-plane axis, both spreads times `scale`.
     fn vary(
         &self,
         base: &UnitQuaternion<Real>,
         n: &Unit<Vector3<Real>>,
+        scale: Real,
         rng: &mut Rng,
     ) -> UnitQuaternion<Real> {
-        let yaw = UnitQuaternion::from_axis_angle(n, self.params.yaw_spread * rng.normal());
+        let yaw = UnitQuaternion::from_axis_angle(n, scale * self.params.yaw_spread * rng.normal());
         let t = tangent_of(n);
         let a = (2.0 * std::f64::consts::PI * rng.uniform()) as Real;
         let axis = Unit::new_normalize(t.into_inner() * a.cos() + n.cross(&t) * a.sin());
-        let tilt = UnitQuaternion::from_axis_angle(&axis, self.params.tilt_spread * rng.normal());
+        let tilt =
+            UnitQuaternion::from_axis_angle(&axis, scale * self.params.tilt_spread * rng.normal());
         tilt * yaw * base
     }
 

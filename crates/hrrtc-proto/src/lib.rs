@@ -46,9 +46,9 @@ pub use control::{
 pub use geometry::{Pose, Quat, Vec3};
 pub use scene::{Bounds, MeshChunk, SceneInfo, SceneObstacle, Shape, MESH_CHUNK_TRIANGLES};
 pub use stream::{
-    decode_event, seq_gap, Connections, Contact, ContactPlane, DeviceState, Dropped, Ellipse,
-    Event, Feedback, Link, Mode, Path, PlannerState, Projection, RoadmapDelta, SourceCounts,
-    Sources, Status, WaypointSource, Web,
+    decode_event, seq_gap, Adaptive, Connections, Contact, ContactPlane, DeviceState, Dropped,
+    Ellipse, Event, Feedback, Link, Mode, Path, PlannerState, Projection, RoadmapDelta,
+    SourceCounts, Sources, Status, WaypointSource, Web,
 };
 pub use topic::Topic;
 pub use validate::{Invalid, Problem};

@@ -178,9 +178,13 @@ impl OperatorThread {
             normal: unit3(&c.normal),
             tangent: unit3(&c.tangent),
         });
+        // The ellipse the planner draws in: the state's, times the adaptive
+        // spread's scale.
+        let scale = self.progress.spread_scale();
         let ellipse = in_contact
             .and_then(|o| o.ellipse)
             .filter(|_| kind == ShooterKind::Hrrtc)
+            .map(|e| e.scaled(scale))
             .map(|e| Ellipse {
                 center: vec3(&e.center.coords),
                 normal: unit3(&e.normal),

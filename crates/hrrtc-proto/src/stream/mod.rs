@@ -34,7 +34,8 @@ pub use path::{Path, WaypointSource};
 pub use roadmap::RoadmapDelta;
 pub(crate) use status::validate_status;
 pub use status::{
-    Connections, Dropped, Link, PlannerState, Projection, SourceCounts, Sources, Status, Web,
+    Adaptive, Connections, Dropped, Link, PlannerState, Projection, SourceCounts, Sources, Status,
+    Web,
 };
 
 /// Any stream message, as [`decode_event`] returns it.

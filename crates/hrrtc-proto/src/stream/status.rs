@@ -64,6 +64,36 @@ pub struct Status {
     /// part. Absent from older daemons' statuses; zeros without one.
     #[serde(default)]
     pub projection: Projection,
+    /// The adaptive contact sampling now: the spread's scale and the α the
+    /// planner draws with. Absent from older daemons' statuses, which is the
+    /// paper's fixed spread (scale 1).
+    #[serde(default)]
+    pub adaptive: Adaptive,
+}
+
+/// The adaptive rules of the contact sampling as the planner applies them
+/// now (PROTOCOL.md section 8): the ellipse and the orientation spread are
+/// the paper's times `spread_scale`, and `alpha` is the share of machine
+/// samples it draws with (the set α, or more while the operator is stuck).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Adaptive {
+    /// In (0, 1]: 1 is the paper's spread.
+    pub spread_scale: f64,
+    /// In [0, 1].
+    pub alpha: f64,
+    /// The operator's device stayed within 2 cm over the last window.
+    pub operator_stuck: bool,
+}
+
+impl Default for Adaptive {
+    fn default() -> Self {
+        Adaptive {
+            spread_scale: 1.0,
+            alpha: 0.0,
+            operator_stuck: false,
+        }
+    }
 }
 
 /// How far the accepted projections of device configurations onto the
@@ -253,6 +283,19 @@ pub(crate) fn validate_status(s: &Status) -> Result<(), Invalid> {
     check::non_negative("projection.max_mm", p.max_mm)?;
     check::non_negative("projection.mean_deg", p.mean_deg)?;
     check::non_negative("projection.max_deg", p.max_deg)?;
+    let a = &s.adaptive;
+    check::in_range("adaptive.spread_scale", a.spread_scale, 0.0, 1.0)?;
+    if a.spread_scale == 0.0 {
+        return Err(check::invalid(
+            "adaptive.spread_scale",
+            check::Problem::OutOfRange {
+                value: 0.0,
+                min: 0.0,
+                max: 1.0,
+            },
+        ));
+    }
+    check::param("adaptive.alpha", a.alpha, hrrtc_params::Alpha::new)?;
     if let Some(scene) = &s.scene {
         check::text("scene", scene, false)?;
     }
@@ -294,5 +337,36 @@ mod tests {
         }
         assert_eq!(dropped.refused(), 15);
         assert_eq!(dropped.seq_gaps, 0);
+    }
+
+    #[test]
+    fn the_adaptive_fields_are_checked_and_default_to_the_papers_spread() {
+        let with = |spread_scale, alpha| Status {
+            adaptive: Adaptive {
+                spread_scale,
+                alpha,
+                operator_stuck: false,
+            },
+            ..Status::default()
+        };
+        assert!(validate_status(&with(1.0, 0.1)).is_ok());
+        assert!(validate_status(&with(0.1, 0.5)).is_ok());
+        for (scale, alpha) in [
+            (0.0, 0.1),
+            (1.5, 0.1),
+            (f64::NAN, 0.1),
+            (0.5, 1.5),
+            (0.5, -0.1),
+        ] {
+            assert!(
+                validate_status(&with(scale, alpha)).is_err(),
+                "{scale}, {alpha}"
+            );
+        }
+        // A status without the field (an older daemon's) has scale 1.
+        let mut old = serde_json::to_value(Status::default()).unwrap();
+        old.as_object_mut().unwrap().remove("adaptive");
+        let back: Status = serde_json::from_value(old).unwrap();
+        assert_eq!(back.adaptive.spread_scale, 1.0);
     }
 }

@@ -247,6 +247,11 @@ pub fn status() -> Status {
             mean_deg: 0.8,
             max_deg: 6.5,
         },
+        adaptive: Adaptive {
+            spread_scale: 0.35,
+            alpha: 0.5,
+            operator_stuck: true,
+        },
     }
 }
 

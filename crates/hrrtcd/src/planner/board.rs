@@ -5,7 +5,7 @@
 //! current one, or notices cheaply that it changed; the state is one atomic
 //! and the counters one small lock, read by the status.
 
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 
 use hrrtc_core::roadmap::NodeSource;
@@ -31,6 +31,10 @@ pub struct Solution {
 #[derive(Default)]
 pub struct Progress {
     state: AtomicU8,
+    /// The contact spread's scale the planner draws with now (the bits of
+    /// an f32; 0 before the first report, read as 1): the operator thread
+    /// scales the feedback's ellipse by it without taking a lock.
+    spread_scale: AtomicU32,
     /// A status with only the planner's fields set (the others at their
     /// defaults): the status is put together from it.
     counters: Mutex<Status>,
@@ -48,6 +52,15 @@ impl Progress {
 
     pub fn counters(&self) -> Status {
         lock(&self.counters).clone()
+    }
+
+    /// The scale of the paper's ellipse the planner samples in now, in
+    /// (0, 1].
+    pub fn spread_scale(&self) -> f32 {
+        match self.spread_scale.load(Ordering::Relaxed) {
+            0 => 1.0,
+            bits => f32::from_bits(bits),
+        }
     }
 
     fn set_state(&self, s: PlannerState) {
@@ -113,6 +126,10 @@ impl Board {
     }
 
     pub(super) fn set_counters(&self, status: Status) {
+        let scale = status.adaptive.spread_scale as f32;
+        self.progress
+            .spread_scale
+            .store(scale.to_bits(), Ordering::Relaxed);
         *lock(&self.progress.counters) = status;
     }
 

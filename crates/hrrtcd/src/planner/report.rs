@@ -12,7 +12,7 @@ use std::time::Instant;
 use hrrtc_core::contact::SourceCounters;
 use hrrtc_link::convert::waypoint_source;
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
-use hrrtc_proto::{Projection, SourceCounts, Sources, Status};
+use hrrtc_proto::{Adaptive, Projection, SourceCounts, Sources, Status};
 
 use super::{PlannerThread, State};
 use crate::outgoing::Outgoing;
@@ -56,6 +56,11 @@ impl PlannerThread {
             collision_checks: stats.collision_checks,
             sources: sources(&counters),
             projection: projection(&counters),
+            adaptive: Adaptive {
+                spread_scale: run.planner.spread_scale() as f64,
+                alpha: run.planner.effective_alpha().get(),
+                operator_stuck: run.planner.operator_stuck(),
+            },
             elapsed_s: run.elapsed().as_secs_f64(),
             roadmap_full: full,
             ..Status::default()

@@ -88,15 +88,28 @@ fn figures_draws_every_figure_from_the_shooter() {
         .map(|e| e.unwrap().path())
         .collect();
     files.sort();
-    assert_eq!(files.len(), 6);
+    assert_eq!(files.len(), 8);
     for f in files {
         let svg = std::fs::read_to_string(&f).unwrap();
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-        assert!(
-            svg.matches("<circle").count() >= 200,
-            "{}: every draw is plotted",
-            f.display()
-        );
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        if !name.starts_with("multi_surface") {
+            assert!(
+                svg.matches("<circle").count() >= 200,
+                "{}: every draw is plotted",
+                f.display()
+            );
+            continue;
+        }
+        // The multi-surface figures plot the accepted samples of both
+        // shooters, and say how many: multi-surface accepts more.
+        let accepted: Vec<usize> = svg
+            .split(" of 200 accepted")
+            .filter_map(|before| before.rsplit(' ').next()?.parse().ok())
+            .collect();
+        assert_eq!(accepted.len(), 2, "{name}: {accepted:?}");
+        assert!(accepted[1] > accepted[0], "{name}: {accepted:?}");
+        assert!(svg.matches("<circle").count() >= accepted[1], "{name}");
     }
 }
 

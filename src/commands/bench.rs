@@ -33,6 +33,10 @@ pub struct Args {
     /// Seeds per row (seeds 1..=N).
     #[arg(long, default_value_t = 10)]
     seeds: u64,
+    /// Run only these of the seeds 1..=N (comma-separated), to look again
+    /// at some runs of a table; the files say so with a `_seeds` suffix.
+    #[arg(long, value_delimiter = ',')]
+    only_seeds: Vec<u64>,
     /// A smoke run: 2 seeds and a 30 s cap (finishes in about two minutes).
     #[arg(long)]
     quick: bool,
@@ -157,6 +161,7 @@ fn file_stem(table: Table) -> &'static str {
         Table::Person => "person",
         Table::PersonCompare => "person_compare",
         Table::Passage => "passage",
+        Table::Contact => "contact",
     }
 }
 
@@ -169,6 +174,9 @@ fn name_and_title(args: &Args, seeds: u64, cap: f64) -> (String, String) {
     };
     if !args.rows.is_empty() {
         table_name += "_rows";
+    }
+    if !args.only_seeds.is_empty() {
+        table_name += "_seeds";
     }
     if args.realtime {
         let name = format!("{table_name}_realtime");
@@ -234,6 +242,7 @@ fn run_table(
     let jobs_at_once = if args.realtime { 1 } else { args.jobs.max(1) };
     let jobs: Vec<(usize, u64)> = (0..table.len())
         .flat_map(|i| (1..=seeds).map(move |s| (i, s)))
+        .filter(|(_, s)| args.only_seeds.is_empty() || args.only_seeds.contains(s))
         .collect();
     let next = AtomicUsize::new(0);
     let results: Mutex<Runs> = Mutex::new(vec![Vec::new(); table.len()]);

@@ -315,6 +315,17 @@ fn print_summary(summary: &Summary, report: &NetReport, time_limit: f64) {
         "  of the operator's, projected out of contact: {} ({} added), moved {:.2} mm and {:.2}° on average, at most {:.2} mm and {:.2}°",
         p.drawn, p.accepted, m.mean_mm, m.mean_deg, m.max_mm, m.max_deg
     );
+    let a = &s.adaptive;
+    println!(
+        "  at the end: contact spread {:.2} × the paper's, α drawn with {:.2}{}",
+        a.spread_scale,
+        a.alpha,
+        if a.operator_stuck {
+            " (the operator is stuck)"
+        } else {
+            ""
+        }
+    );
     let servo = &report.servo;
     println!(
         "arm: {} servo ticks in {:.1} s ({} overruns)",

@@ -2,7 +2,8 @@
 //! drawn from the real shooter. A 0.1 m cube is pushed against a wall, the
 //! plane x = 0 seen from the part's side; each figure is a push (force f_u,
 //! motion Δp) and the points HapticSampling drew for it, in the wall's
-//! coordinates (y, z).
+//! coordinates (y, z). Then hrrtc's own two, from `figures_surfaces`:
+//! multi-surface contact in a tube's corner and over a ridge.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -265,6 +266,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let path = args.out.join(fig.file);
         std::fs::write(&path, plot.render())
             .with_context(|| format!("cannot write {}", path.display()))?;
+        println!("{}", path.display());
+    }
+    for path in super::figures_surfaces::write(&args.out, args.n, args.seed)? {
         println!("{}", path.display());
     }
     Ok(ExitCode::SUCCESS)

@@ -5,10 +5,12 @@
 //!   one process on a virtual clock.
 //! - [`realtime`]: the same run on the wall clock, with the planner daemon
 //!   and the arm over loopback.
-//! - [`scenarios`]: the rows of each table; [`passage`]: issue 22's rows.
+//! - [`scenarios`]: the rows of each table; [`passage`]: issue 22's rows;
+//!   [`contact`]: issue 23's.
 //! - [`report`]: medians and spreads, the printed tables, CSV, OMPL's
 //!   benchmark log and SVG plots.
 
+pub mod contact;
 pub mod lockstep;
 pub mod passage;
 pub mod realtime;

@@ -39,6 +39,10 @@ pub enum Table {
     /// in turn, the paper's algorithm on the sunk proxy (hrrtc before
     /// them), and the oracle runs that chose the random share in contact.
     Passage,
+    /// Issue 23's rows: contact on several surfaces with the adaptive
+    /// spread and α, against issue 22's one plane, with the person, and
+    /// each part (and each term of the paper's ellipse) taken away in turn.
+    Contact,
 }
 
 /// Who holds the device in a table's operator rows (`hrrtc bench
@@ -199,6 +203,7 @@ pub fn rows(table: Table) -> Vec<Row> {
         Table::Person => person(),
         Table::PersonCompare => person_compare(),
         Table::Passage => super::passage::rows(),
+        Table::Contact => super::contact::rows(),
     }
 }
 

@@ -24,6 +24,7 @@
 //! Being in the band means being within it of some obstacle: no face has
 //! to face n_c (on a ridge both faces are 45° from the bisector).
 
+use super::operator::DEFAULT_CONTACT_THRESHOLD;
 use super::touched::Touched;
 use crate::geometry::collision::CollisionWorld;
 use crate::na::{Translation3, Unit, Vector3};
@@ -37,7 +38,7 @@ const DROP_STEPS: usize = 6;
 pub const DROP_REACH: Real = 0.05;
 /// A sample keeps a touched surface within the contact band plus this
 /// (metres): the contact threshold, so a wall that was touched stays one.
-pub const KEEP_SLACK: Real = 0.003;
+pub const KEEP_SLACK: Real = DEFAULT_CONTACT_THRESHOLD;
 
 /// Why a sample could not be settled (the shooter counts each as its
 /// `Rejection` of the same name).

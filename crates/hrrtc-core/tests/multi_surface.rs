@@ -1,9 +1,9 @@
 //! Contact on several surfaces at once (issue 23): a corner above a 90° and
 //! a 170° mesh ridge, a flat face on a curved mesh, and a bar in a tube
-//! touching two and four walls. Each case is one the one-plane contact
-//! sampling gets wrong: a normal that turns by 45° at micrometre gaps, no
-//! sample accepted above a ridge, draws lost beside a curved surface, and
-//! samples pushed into the walls of a tube.
+//! touching two and four walls. The one-plane contact sampling gets each
+//! wrong but the 170° ridge's draws: a normal that turns by 45° at
+//! micrometre gaps over the 90° ridge and no sample accepted there, draws
+//! lost beside a curved surface, and samples pushed into a tube's walls.
 
 use hrrtc_core::contact::{
     ContactDetector, ContactShooter, DeviceReading, Draw, EllipseParams, Extensions,

@@ -85,16 +85,11 @@ impl Touched {
         self.surfaces[0].is_none()
     }
 
-    /// Whether `obstacle` is touched.
-    pub fn contains(&self, obstacle: usize) -> bool {
-        self.iter().any(|s| s.obstacle == obstacle)
-    }
-
     /// The in-plane directions (unit, orthogonal) that the touched surfaces
     /// other than the plane with normal `n` constrain: the part of each
     /// such normal that lies in the plane. A wall parallel to the plane
     /// (the opposite wall of a slot) constrains none of them.
-    pub fn constrained_directions(&self, n: &Unit<Vector3<Real>>) -> Vec<Unit<Vector3<Real>>> {
+    fn constrained_directions(&self, n: &Unit<Vector3<Real>>) -> Vec<Unit<Vector3<Real>>> {
         let mut basis: Vec<Unit<Vector3<Real>>> = Vec::new();
         for s in self.iter() {
             let mut m = s.normal.into_inner() - n.into_inner() * s.normal.dot(n);

@@ -358,7 +358,10 @@ fn contact_rates() {
                 0.0,
                 0.0,
                 UnitQuaternion::from_quaternion(hrrtc_core::na::Quaternion::new(
-                    0.0, 0.0, -0.7071068, 0.7071068,
+                    0.0,
+                    0.0,
+                    -std::f32::consts::FRAC_1_SQRT_2,
+                    std::f32::consts::FRAC_1_SQRT_2,
                 )),
             ),
             Vector3::x(),

@@ -2,7 +2,8 @@
 //! iterations and BiRRT solve times. `cargo bench -p hrrtc-core --bench core`
 //! prints the tables recorded in docs/BENCHMARKS.md; pass scene names (or
 //! `nn`, `collision`, `iterations`, `contact`, `meshes`, `contact-rates`,
-//! `solve`) to run a part.
+//! `solve`) to run a part; `CONTACT_SCENE=peg_in_hole` keeps one scene of
+//! `contact-rates`.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -315,6 +316,9 @@ fn shooters(
 /// with contact: the cube on wall_hole's wall, the bar in narrow_tunnels'
 /// tube, the peg on the rim of peg_in_hole's hole, the ring on the open
 /// ring. A 3 N push into the surface, sliding at 2 mm per reading.
+/// Contact draws per row of `contact-rates`.
+const DRAWS: u64 = 2_000;
+
 fn contact_rates() {
     use hrrtc_core::contact::{ContactDetector, ContactShooter, DeviceReading, Draw};
     use hrrtc_core::contact::{
@@ -367,7 +371,11 @@ fn contact_rates() {
             Vector3::x(),
         ),
     ];
+    let only = std::env::var("CONTACT_SCENE").ok();
     for (name, what, pose, push) in cases {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
         let scene = Scene::load(scenes_dir().join(format!("{name}.toml"))).unwrap();
         let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
         let mut state = OperatorState::update(
@@ -431,17 +439,16 @@ fn contact_rates() {
                 touched: &state.touched,
                 scale: 1.0,
             };
+            // A fixed number of draws from a fixed seed, so that two builds
+            // that draw the same samples report the same acceptance.
             let mut rng = Rng::new(1);
-            let (mut n, mut ok) = (0u64, 0u64);
+            let (n, mut ok) = (DRAWS, 0u64);
             let t = Instant::now();
-            while t.elapsed() < Duration::from_secs(2) {
-                for _ in 0..50 {
-                    n += 1;
-                    ok += shooter
-                        .shoot_in(&draw, &pose, &validator, &mut rng)
-                        .outcome
-                        .is_ok() as u64;
-                }
+            for _ in 0..n {
+                ok += shooter
+                    .shoot_in(&draw, &pose, &validator, &mut rng)
+                    .outcome
+                    .is_ok() as u64;
             }
             let s = t.elapsed().as_secs_f64();
             println!(

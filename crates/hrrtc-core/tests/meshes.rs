@@ -599,3 +599,76 @@ fn each_piece_of_a_solid_holds_the_part_on_its_own() {
     let grown = world.inflated(0.002);
     assert!(!grown.is_free(&Config::identity()));
 }
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(format!("{name}.toml"))
+}
+
+/// Configurations of a shipped scene near its route (σ 4 mm, 2.3° per
+/// axis): the part against and inside the meshes.
+fn near_route(scene: &Scene, n: usize, seed: u64) -> Vec<Config> {
+    let mut rng = Rng::new(seed);
+    let mut noise = |s: f64| {
+        Vector3::new(
+            rng.normal() as Real,
+            rng.normal() as Real,
+            rng.normal() as Real,
+        ) * s as Real
+    };
+    (0..n)
+        .map(|k| {
+            let route = &scene.route;
+            let (a, b) = (
+                &route[k % (route.len() - 1)],
+                &route[k % (route.len() - 1) + 1],
+            );
+            let t = (k as Real * 0.618).fract();
+            let p = a.translation.vector.lerp(&b.translation.vector, t) + noise(0.004);
+            let r =
+                a.rotation.slerp(&b.rotation, t) * UnitQuaternion::from_scaled_axis(noise(0.04));
+            Config::from_parts(Translation3::from(p), r)
+        })
+        .collect()
+}
+
+#[test]
+fn the_quick_proximity_queries_give_the_exact_queries_answers_on_cad_meshes() {
+    // `is_within` stops at the first close pair, the distance searches
+    // nearest first and skips pairs that cannot beat the best, and the
+    // touched set's normals come from the contact query's own pairs: each
+    // must answer exactly as the full searches do.
+    let (mut close, mut far, mut normals) = (0, 0, 0);
+    for name in ["peg_in_hole", "ring_puzzle"] {
+        let scene = Scene::load(shipped(name)).unwrap();
+        let world = &scene.world;
+        for q in near_route(&scene, 120, 5) {
+            for margin in [0.0025, 0.0055] {
+                let exact = world.distance(&q, margin).is_some();
+                assert_eq!(world.is_within(&q, margin), exact, "{name} at {q}");
+                for i in 0..world.obstacles.len() {
+                    let exact = world.distance_to(&q, i, margin).is_some();
+                    assert_eq!(world.is_within_of(&q, i, margin), exact);
+                }
+                close += exact as u32;
+                far += !exact as u32;
+            }
+            let one = world.contacts_with_normals(&q, 0.006);
+            let two = world.contacts(&q, 0.006);
+            assert_eq!(one.len(), two.len());
+            for ((c, n), d) in one.iter().zip(&two) {
+                assert_eq!(
+                    (c.obstacle, c.point_on_part, c.point_on_obstacle, c.distance),
+                    (d.obstacle, d.point_on_part, d.point_on_obstacle, d.distance)
+                );
+                assert_eq!(*n, world.surface_normal(&q, d));
+                normals += 1;
+            }
+        }
+    }
+    assert!(
+        close > 50 && far > 50 && normals > 50,
+        "{close} close, {far} far, {normals} normals"
+    );
+}

@@ -88,6 +88,7 @@ impl MultiSurface {
         if !space.contains(&q) {
             return Err(Unsettled::OutOfBounds);
         }
+        // The projection returns free configurations only.
         let q = if validator.is_free(&q) {
             q
         } else {
@@ -96,8 +97,8 @@ impl MultiSurface {
                 .map_err(|_| Unsettled::Penetrating)?
                 .config
         };
-        let q = self.drop(q, n)?;
-        if !validator.is_free(&q) {
+        let (q, dropped) = self.drop(q, n)?;
+        if dropped && !validator.is_free(&q) {
             return Err(Unsettled::Penetrating);
         }
         if !space.contains(&q) {
@@ -106,7 +107,7 @@ impl MultiSurface {
         let keep = self.margin + self.tolerance + KEEP_SLACK;
         if touched
             .iter()
-            .all(|s| self.world.distance_to(&q, s.obstacle, keep).is_some())
+            .all(|s| self.world.is_within_of(&q, s.obstacle, keep))
         {
             Ok(q)
         } else {
@@ -115,22 +116,24 @@ impl MultiSurface {
     }
 
     /// Conservative advancement along −n until the part is within the band
-    /// of some obstacle.
-    fn drop(&self, mut q: Config, n: &Unit<Vector3<Real>>) -> Result<Config, Unsettled> {
+    /// of some obstacle; says whether the part moved. The distance, a
+    /// search for the closest pair, is asked only of a part outside the
+    /// band: in contact most samples are in it already.
+    fn drop(&self, mut q: Config, n: &Unit<Vector3<Real>>) -> Result<(Config, bool), Unsettled> {
         let (middle, outer) = (
             self.margin + self.tolerance / 2.0,
             self.margin + self.tolerance,
         );
         for step in 0..=DROP_STEPS {
-            let Some((_, d)) = self.world.distance(&q, DROP_REACH) else {
-                return Err(Unsettled::Floating);
-            };
-            if d <= outer {
-                return Ok(q);
+            if self.world.is_within(&q, outer) {
+                return Ok((q, step > 0));
             }
             if step == DROP_STEPS {
                 break;
             }
+            let Some((_, d)) = self.world.distance(&q, DROP_REACH) else {
+                return Err(Unsettled::Floating);
+            };
             q = Config::from_parts(
                 Translation3::from(q.translation.vector - n.into_inner() * (d - middle)),
                 q.rotation,

@@ -55,13 +55,13 @@ impl Touched {
     /// first (the nearest [`MAX_TOUCHED`] of them).
     pub fn of(world: &CollisionWorld, q: &Config, threshold: Real) -> Touched {
         let mut found: Vec<Surface> = world
-            .contacts(q, threshold)
-            .iter()
-            .filter(|c| c.distance <= threshold)
-            .map(|c| Surface {
+            .contacts_with_normals(q, threshold)
+            .into_iter()
+            .filter(|(c, _)| c.distance <= threshold)
+            .map(|(c, normal)| Surface {
                 obstacle: c.obstacle,
                 point: c.point_on_obstacle,
-                normal: world.surface_normal(q, c),
+                normal,
                 gap: c.distance,
             })
             .collect();

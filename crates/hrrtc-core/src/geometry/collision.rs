@@ -397,7 +397,39 @@ impl CollisionWorld {
             .collect()
     }
 
+    /// [`Self::contacts`], each with its [`Self::surface_normal`]: the
+    /// same answers from one search of the triangle pairs near the closest
+    /// per obstacle, not two. The touched set asks this at every device
+    /// reading in contact; on a part lying flat on a CAD face the pairs are
+    /// thousands, and the second search was a third of the reading's cost.
+    pub fn contacts_with_normals(
+        &self,
+        q: &Config,
+        prediction: Real,
+    ) -> Vec<(SceneContact, Unit<Vector3<Real>>)> {
+        let aabb = self.part.shape.compute_aabb(q).loosened(prediction);
+        self.obstacles_near(&aabb)
+            .filter_map(|i| {
+                let (c, near) = self.contact_and_pairs(q, i, prediction, SURFACE_POINT)?;
+                Some((c, self.normal_from_pairs(q, &c, &near)))
+            })
+            .collect()
+    }
+
     fn contact(&self, q: &Config, i: usize, prediction: Real) -> Option<SceneContact> {
+        self.contact_and_pairs(q, i, prediction, 0.0)
+            .map(|(c, _)| c)
+    }
+
+    /// The contact with obstacle `i`, and every pair of triangles within
+    /// `extra` beyond the closest pair's ties (for the surface normal).
+    fn contact_and_pairs(
+        &self,
+        q: &Config,
+        i: usize,
+        prediction: Real,
+        extra: Real,
+    ) -> Option<(SceneContact, Vec<mesh_pair::ClosestPair>)> {
         let o = &self.obstacles[i];
         let parry_contact = || {
             let c = query::contact(&o.pose, &*o.solid.shape, q, &*self.part.shape, prediction)
@@ -417,14 +449,14 @@ impl CollisionWorld {
         let aabb = self.part.shape.compute_aabb(q);
         let contained = self.contained(q, &aabb, o);
         let reach = if contained { Real::MAX } else { prediction };
-        let pair = self.closest_pair(&relative, o, reach, &centre)?;
+        let (pair, near) = self.closest_pair(&relative, o, reach, &centre, extra)?;
         let penetrating = pair.distance == 0.0 || contained;
         if penetrating && o.solid.is_box {
             // Penetrating a convex box: parry3d gives the depth and normal.
-            return parry_contact();
+            return parry_contact().map(|c| (c, near));
         }
         let normal = feature_normal(o, &pair, &centre);
-        Some(SceneContact {
+        let contact = SceneContact {
             obstacle: i,
             point_on_part: o.pose * to_point(&pair.on_a),
             point_on_obstacle: o.pose * to_point(&pair.on_b),
@@ -434,7 +466,8 @@ impl CollisionWorld {
             } else {
                 pair.distance as Real
             },
-        })
+        };
+        Some((contact, near))
     }
 
     /// The normal of the surface at contact `c`, stable as the gap closes.
@@ -447,10 +480,28 @@ impl CollisionWorld {
     /// 45° over a 90° ridge at micrometre gaps; this does not depend on the
     /// gap. A box that the part penetrates keeps the depth's normal.
     pub fn surface_normal(&self, q: &Config, c: &SceneContact) -> Unit<Vector3<Real>> {
-        let o = &self.obstacles[c.obstacle];
         if c.distance < 0.0 {
             return c.normal;
         }
+        let o = &self.obstacles[c.obstacle];
+        let reach = c.distance.max(0.0) + SURFACE_POINT;
+        let relative = o.pose.inv_mul(q);
+        let near = mesh_pair::within_pairs(&self.part.tree, &relative, &o.solid.tree, reach);
+        self.normal_from_pairs(q, c, &near)
+    }
+
+    /// [`Self::surface_normal`] from `near`, the pairs of triangles within
+    /// at least its reach (in the order of their search).
+    fn normal_from_pairs(
+        &self,
+        q: &Config,
+        c: &SceneContact,
+        near: &[mesh_pair::ClosestPair],
+    ) -> Unit<Vector3<Real>> {
+        if c.distance < 0.0 {
+            return c.normal;
+        }
+        let o = &self.obstacles[c.obstacle];
         let local = o.pose.inverse_transform_point(&c.point_on_obstacle);
         let towards = o.pose.inverse_transform_point(&c.point_on_part) - local;
         let part = o
@@ -479,9 +530,8 @@ impl CollisionWorld {
                 faces.push(n);
             }
         };
-        let reach = c.distance.max(0.0) + SURFACE_POINT;
-        let relative = o.pose.inv_mul(q);
-        for pair in mesh_pair::within_pairs(&self.part.tree, &relative, &o.solid.tree, reach) {
+        let reach = (c.distance.max(0.0) + SURFACE_POINT) as f64;
+        for pair in near.iter().filter(|p| p.distance <= reach) {
             let t = triangle(&o.solid.tree, pair.triangles.1);
             if barycentric(&t, &pair.on_b).iter().all(|&w| w > 1.0e-6) {
                 add(&mut faces, outward(&t));
@@ -506,32 +556,60 @@ impl CollisionWorld {
 
     /// The closest pair of the part's and `o`'s triangles, ties decided for
     /// the obstacle face that faces `centre` (the part's middle, in `o`'s
-    /// frame) best.
+    /// frame) best; and every pair within the ties' reach plus `extra`, in
+    /// the order of their search.
     fn closest_pair(
         &self,
         relative: &Isometry3<Real>,
         o: &Obstacle,
         max_distance: Real,
         centre: &td::V,
-    ) -> Option<mesh_pair::ClosestPair> {
+        extra: Real,
+    ) -> Option<(mesh_pair::ClosestPair, Vec<mesh_pair::ClosestPair>)> {
         let best = mesh_pair::closest(&self.part.tree, relative, &o.solid.tree, max_distance)?;
         let facing = |p: &mesh_pair::ClosestPair| {
             let t = triangle(&o.solid.tree, p.triangles.1);
             let to_part = centre - p.on_b;
             td::normal(&t).map_or(0.0, |n| n.dot(&to_part).abs() / to_part.norm().max(1e-12))
         };
-        let ties = mesh_pair::within_pairs(
-            &self.part.tree,
-            relative,
-            &o.solid.tree,
-            (best.distance + TIE) as Real,
-        );
-        Some(
-            ties.into_iter()
-                .filter(|p| p.distance <= best.distance + TIE)
-                .max_by(|a, b| facing(a).total_cmp(&facing(b)))
-                .unwrap_or(best),
-        )
+        let tie_reach = (best.distance + TIE) as Real;
+        // One search for the ties and the pairs beyond them: a pair within
+        // the smaller reach is found by the larger search too, in the same
+        // order.
+        let near =
+            mesh_pair::within_pairs(&self.part.tree, relative, &o.solid.tree, tie_reach + extra);
+        let chosen = near
+            .iter()
+            .filter(|p| p.distance <= tie_reach as f64 && p.distance <= best.distance + TIE)
+            .max_by(|a, b| facing(a).total_cmp(&facing(b)))
+            .copied()
+            .unwrap_or(best);
+        Some((chosen, near))
+    }
+
+    /// Whether some obstacle comes within `margin` of the part at `q`
+    /// (touching or holding counts): `distance(q, margin).is_some()`
+    /// without the closest pair, stopping at the first pair of triangles
+    /// that close. On a part lying flat on a CAD face every pair of
+    /// overlapping triangles ties for the closest, and the exact distance
+    /// must visit them all.
+    pub fn is_within(&self, q: &Config, margin: Real) -> bool {
+        let aabb = self.part.shape.compute_aabb(q);
+        self.obstacles_near(&aabb.loosened(margin))
+            .any(|i| self.obstacle_within(q, &aabb, i, margin))
+    }
+
+    /// Whether obstacle `i` comes within `margin` of the part at `q`:
+    /// `distance_to(q, i, margin).is_some()`, as [`Self::is_within`] does it.
+    pub fn is_within_of(&self, q: &Config, i: usize, margin: Real) -> bool {
+        self.obstacle_within(q, &self.part.shape.compute_aabb(q), i, margin)
+    }
+
+    fn obstacle_within(&self, q: &Config, part_aabb: &Aabb, i: usize, margin: Real) -> bool {
+        let o = &self.obstacles[i];
+        let relative = o.pose.inv_mul(q);
+        mesh_pair::within(&self.part.tree, &relative, &o.solid.tree, margin)
+            || self.contained(q, part_aabb, o)
     }
 
     /// The smallest distance from the part at `q` to an obstacle, searching

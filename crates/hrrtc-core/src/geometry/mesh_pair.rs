@@ -50,7 +50,9 @@ fn parts(pose: &Isometry3<Real>) -> (crate::na::Matrix3<Real>, crate::na::Vector
 pub fn within(a: &ObbTree, pose: &Isometry3<Real>, b: &ObbTree, margin: Real) -> bool {
     let (r, t) = parts(pose);
     let m = margin as f64;
-    a.pairs(&r, &t, b, &|| margin, &mut |i, j| {
+    // Nearest first: a pair within the margin, if there is one, is found
+    // sooner; the answer does not depend on the order.
+    a.nearest_pairs(&r, &t, b, &|| margin, &mut |i, j| {
         td::within(&corners(a, i, Some(pose)), &corners(b, j, None), m)
     })
 }
@@ -68,13 +70,22 @@ pub fn closest(
     // (the bound kept in f64, and rounded up for the boxes' f32 test).
     let bound = Cell::new(max_distance as f64);
     let mut best: Option<ClosestPair> = None;
-    a.pairs(
+    a.nearest_pairs(
         &r,
         &t,
         b,
         &|| (bound.get() as Real).next_up(),
         &mut |i, j| {
-            let (d, on_a, on_b) = td::distance(&corners(a, i, Some(pose)), &corners(b, j, None));
+            let (s, t) = (corners(a, i, Some(pose)), corners(b, j, None));
+            // A pair that cannot beat the best so far (it must be strictly
+            // closer) is not measured: on two faces lying flat on each other
+            // every pair ties, and this skips the thousands of exact
+            // distances that cannot change the answer.
+            let lower = td::plane_gap(&s, &t);
+            if lower > bound.get() || best.is_some_and(|p| lower >= p.distance) {
+                return false;
+            }
+            let (d, on_a, on_b) = td::distance(&s, &t);
             if d <= bound.get() && best.is_none_or(|p| d < p.distance) {
                 best = Some(ClosestPair {
                     triangles: (i, j),
@@ -101,7 +112,11 @@ pub fn within_pairs(
     let (r, t) = parts(pose);
     let mut out = Vec::new();
     a.pairs(&r, &t, b, &|| max_distance, &mut |i, j| {
-        let (d, on_a, on_b) = td::distance(&corners(a, i, Some(pose)), &corners(b, j, None));
+        let (s, t) = (corners(a, i, Some(pose)), corners(b, j, None));
+        if td::plane_gap(&s, &t) > max_distance as f64 {
+            return false;
+        }
+        let (d, on_a, on_b) = td::distance(&s, &t);
         if d <= max_distance as f64 {
             out.push(ClosestPair {
                 triangles: (i, j),

@@ -195,6 +195,62 @@ impl ObbTree {
     }
 }
 
+impl ObbTree {
+    /// As [`Self::pairs`], for a search of the closest pair: pairs of boxes
+    /// farther apart than `bound()` are pruned, and of the two pairs a node
+    /// opens into the nearer is visited first, so that the bound tightens
+    /// early. A search that starts with a bound of centimetres (the drop of
+    /// a contact sample onto a curved face) otherwise opens every pair of
+    /// boxes within it before it finds a close one.
+    pub fn nearest_pairs(
+        &self,
+        rotation: &Matrix3<Real>,
+        translation: &Vector3<Real>,
+        other: &ObbTree,
+        bound: &dyn Fn() -> Real,
+        leaf: &mut dyn FnMut(u32, u32) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() || other.nodes.is_empty() {
+            return false;
+        }
+        let gap = |i: u32, j: u32| {
+            let (a, b) = (&self.nodes[i as usize], &other.nodes[j as usize]);
+            separation(&a.obb, rotation, translation, &b.obb, bound())
+        };
+        let mut stack: Vec<(u32, u32, Real)> = Vec::with_capacity(64);
+        stack.push((0, 0, gap(0, 0)));
+        while let Some((i, j, g)) = stack.pop() {
+            if g > bound() {
+                continue;
+            }
+            let (a, b) = (&self.nodes[i as usize], &other.nodes[j as usize]);
+            let children = match (a.leaf, b.leaf) {
+                (true, true) => {
+                    if leaf(a.child, b.child) {
+                        return true;
+                    }
+                    continue;
+                }
+                (false, true) => [(a.child, j), (a.child + 1, j)],
+                (true, false) => [(i, b.child), (i, b.child + 1)],
+                (false, false) if a.obb.half.max() >= b.obb.half.max() => {
+                    [(a.child, j), (a.child + 1, j)]
+                }
+                (false, false) => [(i, b.child), (i, b.child + 1)],
+            };
+            let [(i1, j1), (i2, j2)] = children;
+            let (g1, g2) = (gap(i1, j1), gap(i2, j2));
+            // The nearer is pushed last, to be popped first.
+            if g1 <= g2 {
+                stack.extend([(i2, j2, g2), (i1, j1, g1)]);
+            } else {
+                stack.extend([(i1, j1, g1), (i2, j2, g2)]);
+            }
+        }
+        false
+    }
+}
+
 /// The box of `points` along their principal axes.
 fn fit(points: impl Iterator<Item = Point3<Real>> + Clone) -> Obb {
     let (mut sum, mut n) = (Vector3::<f64>::zeros(), 0.0);
@@ -236,8 +292,7 @@ fn fit(points: impl Iterator<Item = Point3<Real>> + Clone) -> Obb {
 }
 
 /// Whether box `a`, placed in `b`'s frame by (`rotation`, `translation`),
-/// overlaps box `b` grown by `margin` on every side: the 15 separating axes
-/// of Gottschalk et al., with a small allowance for rounding.
+/// comes within `margin` of box `b`: [`separation`] is at most `margin`.
 pub fn overlap(
     a: &Obb,
     rotation: &Matrix3<Real>,
@@ -245,39 +300,73 @@ pub fn overlap(
     b: &Obb,
     margin: Real,
 ) -> bool {
+    separation(a, rotation, translation, b, margin) <= margin
+}
+
+/// A lower bound on the distance between box `a`, placed in `b`'s frame by
+/// (`rotation`, `translation`), and box `b`: the widest gap between their
+/// shadows on the 15 separating axes of Gottschalk et al. (0 or less when
+/// they overlap), with a small allowance for rounding. Returns as soon as
+/// one axis shows a gap wider than `stop`.
+///
+/// A box grown by a margin on every side, which this replaced, stands for
+/// the points within the margin along its own axes only: diagonally it
+/// reaches √3 times farther, and its shadow on the other box's axes and on
+/// the cross axes is wider still. Near a CAD face at the validator's
+/// margin that kept thousands of pairs of thin boxes open that are farther
+/// apart than the margin.
+pub fn separation(
+    a: &Obb,
+    rotation: &Matrix3<Real>,
+    translation: &Vector3<Real>,
+    b: &Obb,
+    stop: Real,
+) -> Real {
     const EPS: Real = 1e-6;
+    // Below this length a cross axis is two nearly parallel edges: its
+    // direction is rounding, and the face axes bound that case.
+    const PARALLEL: Real = 1e-3;
     // a's axes and centre in b's box frame.
     let r = b.axes.transpose() * (rotation * a.axes);
     let t = b.axes.transpose() * (rotation * a.center + translation - b.center);
-    let ha = a.half;
-    let hb = b.half.add_scalar(margin);
+    let (ha, hb) = (a.half, b.half);
     let abs = r.map(|x| x.abs() + EPS);
+    let mut widest = Real::NEG_INFINITY;
     for i in 0..3 {
         let ra = ha.x * abs[(i, 0)] + ha.y * abs[(i, 1)] + ha.z * abs[(i, 2)];
-        if t[i].abs() > ra + hb[i] {
-            return false;
+        widest = widest.max(t[i].abs() - ra - hb[i]);
+        if widest > stop {
+            return widest;
         }
     }
     for j in 0..3 {
         let rb = hb.x * abs[(0, j)] + hb.y * abs[(1, j)] + hb.z * abs[(2, j)];
         let tj = t.x * r[(0, j)] + t.y * r[(1, j)] + t.z * r[(2, j)];
-        if tj.abs() > ha[j] + rb {
-            return false;
+        // a's axis j is a unit vector; its coordinates are rounded.
+        widest = widest.max((tj.abs() - ha[j] - rb) * (1.0 - EPS));
+        if widest > stop {
+            return widest;
         }
     }
     for i in 0..3 {
         let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
         for j in 0..3 {
             let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+            // The axis b_i × a_j, of length sin(angle between them).
+            let length = (r[(i1, j)] * r[(i1, j)] + r[(i2, j)] * r[(i2, j)]).sqrt();
+            if length < PARALLEL {
+                continue;
+            }
             let ra = ha[j1] * abs[(i, j2)] + ha[j2] * abs[(i, j1)];
             let rb = hb[i1] * abs[(i2, j)] + hb[i2] * abs[(i1, j)];
             let d = t[i2] * r[(i1, j)] - t[i1] * r[(i2, j)];
-            if d.abs() > ra + rb {
-                return false;
+            widest = widest.max((d.abs() - ra - rb) / (length * (1.0 + EPS) + EPS));
+            if widest > stop {
+                return widest;
             }
         }
     }
-    true
+    widest
 }
 
 #[cfg(test)]
@@ -332,6 +421,60 @@ mod tests {
             }
         }
         assert_eq!(leaves, 100);
+    }
+
+    #[test]
+    fn the_separation_is_a_lower_bound_on_the_boxes_distance() {
+        // Against sampled points of both boxes: no pair of them is closer
+        // than the separation, and the separation is not far below the
+        // closest sampled pair for boxes well apart.
+        let mut rng = Rng::new(21);
+        let mut tight = 0;
+        for _ in 0..400 {
+            let mut obb = |spread: Real| Obb {
+                center: Vector3::new(
+                    rng.range(-spread, spread),
+                    rng.range(-spread, spread),
+                    rng.range(-spread, spread),
+                ),
+                axes: *Rotation3::from_scaled_axis(Vector3::new(
+                    rng.range(-3.0, 3.0),
+                    rng.range(-3.0, 3.0),
+                    rng.range(-3.0, 3.0),
+                ))
+                .matrix(),
+                half: Vector3::new(
+                    rng.range(0.01, 0.3),
+                    rng.range(0.01, 0.3),
+                    rng.range(0.0, 0.05),
+                ),
+            };
+            let (a, b) = (obb(1.0), obb(0.2));
+            let rot = *Rotation3::from_scaled_axis(Vector3::new(0.7, 0.1, -0.4)).matrix();
+            let tr = Vector3::new(0.3, -0.1, 0.2);
+            let gap = separation(&a, &rot, &tr, &b, Real::INFINITY);
+            let mut point = |o: &Obb, rot: &Matrix3<Real>, tr: &Vector3<Real>| {
+                let l = Vector3::new(
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                );
+                rot * (o.axes * l.component_mul(&o.half) + o.center) + tr
+            };
+            let id = Matrix3::identity();
+            let nearest = (0..3000)
+                .map(|_| (point(&a, &rot, &tr) - point(&b, &id, &Vector3::zeros())).norm())
+                .fold(Real::INFINITY, Real::min);
+            assert!(
+                gap <= nearest + 1e-5,
+                "separation {gap} above a sampled distance {nearest}"
+            );
+            tight += (gap > 0.5 * nearest) as u32;
+            // The early stop reports a gap beyond the stop, or the widest.
+            let stopped = separation(&a, &rot, &tr, &b, 0.0);
+            assert_eq!(stopped > 0.0, gap > 0.0);
+        }
+        assert!(tight > 100, "the bound is loose: {tight} of 400");
     }
 
     #[test]

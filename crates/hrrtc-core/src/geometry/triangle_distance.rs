@@ -172,6 +172,28 @@ pub fn distance(s: &Tri, t: &Tri) -> (f64, V, V) {
     (best.0.sqrt(), best.1, best.2)
 }
 
+/// A lower bound on the distance between `s` and `t`, cheap beside
+/// [`distance`]: how far the nearer of the two planes keeps the other
+/// triangle's corners on one side (0 when neither plane does). For two
+/// parallel faces lying over each other, as a part lying flat on a CAD face
+/// has by the thousand, it is their distance.
+pub fn plane_gap(s: &Tri, t: &Tri) -> f64 {
+    let side = |t: &Tri, u: &Tri| {
+        let Some(n) = normal(t) else {
+            return 0.0;
+        };
+        let h = u.map(|p| (p - t[0]).dot(&n));
+        if h.iter().all(|&x| x > 0.0) {
+            h.iter().copied().fold(f64::INFINITY, f64::min)
+        } else if h.iter().all(|&x| x < 0.0) {
+            -h.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            0.0
+        }
+    };
+    side(t, s).max(side(s, t))
+}
+
 /// Whether `s` and `t` come within `margin` of each other (touching counts).
 pub fn within(s: &Tri, t: &Tri, margin: f64) -> bool {
     if plane_separates(s, t, margin) || plane_separates(t, s, margin) {
@@ -235,6 +257,31 @@ mod tests {
             let m = 0.1;
             assert_eq!(within(&s, &t, m), d <= m, "{d}");
         }
+    }
+
+    #[test]
+    fn the_plane_gap_never_exceeds_the_distance_and_is_it_for_parallel_faces() {
+        let mut rng = crate::rng::Rng::new(11);
+        let mut r = || rng.range(-1.0, 1.0) as f64;
+        let mut positive = 0;
+        for _ in 0..20_000 {
+            let s = [v(r(), r(), r()), v(r(), r(), r()), v(r(), r(), r())];
+            let o = v(r(), r(), r()) * 2.0;
+            let t = [
+                v(r(), r(), r()) + o,
+                v(r(), r(), r()) + o,
+                v(r(), r(), r()) + o,
+            ];
+            let (gap, d) = (plane_gap(&s, &t), distance(&s, &t).0);
+            assert!(gap <= d + 1e-12, "plane gap {gap} above the distance {d}");
+            positive += (gap > 0.0) as u32;
+        }
+        assert!(positive > 5_000, "only {positive} pairs with a gap");
+        // A face 0.5 mm above an overlapping parallel one, as a part lying
+        // on a CAD face: the bound is the distance.
+        let t = unit();
+        let s = [v(0.1, 0.1, 5e-4), v(0.9, 0.05, 5e-4), v(0.2, 0.7, 5e-4)];
+        assert!((plane_gap(&s, &t) - distance(&s, &t).0).abs() < 1e-15);
     }
 
     #[test]

@@ -81,7 +81,7 @@ pub fn closest(
             // closer) is not measured: on two faces lying flat on each other
             // every pair ties, and this skips the thousands of exact
             // distances that cannot change the answer.
-            let lower = td::plane_gap(&s, &t);
+            let lower = td::lower_bound(&s, &t);
             if lower > bound.get() || best.is_some_and(|p| lower >= p.distance) {
                 return false;
             }
@@ -113,7 +113,7 @@ pub fn within_pairs(
     let mut out = Vec::new();
     a.pairs(&r, &t, b, &|| max_distance, &mut |i, j| {
         let (s, t) = (corners(a, i, Some(pose)), corners(b, j, None));
-        if td::plane_gap(&s, &t) > max_distance as f64 {
+        if td::lower_bound(&s, &t) > max_distance as f64 {
             return false;
         }
         let (d, on_a, on_b) = td::distance(&s, &t);

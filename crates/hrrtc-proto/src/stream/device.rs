@@ -79,13 +79,19 @@ pub struct Contact {
 /// How many device states went missing between two received in a row: the
 /// daemon applies it to every state it receives, including those it drains
 /// past to reach the newest. A `seq` that does not increase means the device
-/// restarted, and counts no gap.
+/// restarted, and counts no gap; so does a jump of more than
+/// [`MAX_SEQ_GAP`], which no link that comes back loses (a peer's `seq` is
+/// its word, and one state must not add 2⁶⁴ missing ones).
 pub fn seq_gap(previous: Option<u64>, next: u64) -> u64 {
     match previous {
-        Some(p) if next > p => next - p - 1,
+        Some(p) if next > p && next - p - 1 <= MAX_SEQ_GAP => next - p - 1,
         _ => 0,
     }
 }
+
+/// The largest jump of `seq` counted as missing states: an hour of states
+/// at 1 kHz.
+pub const MAX_SEQ_GAP: u64 = 3_600_000;
 
 fn validate_device_state(s: &DeviceState) -> Result<(), Invalid> {
     check::text("frame_id", &s.frame_id, false)?;
@@ -130,6 +136,10 @@ mod tests {
         assert_eq!(seq_gap(Some(4), 8), 3);
         assert_eq!(seq_gap(Some(4), 4), 0);
         assert_eq!(seq_gap(Some(900), 0), 0);
-        assert_eq!(seq_gap(Some(0), u64::MAX), u64::MAX - 1);
+        // An hour of states at 1 kHz is counted; a jump beyond is a restart.
+        assert_eq!(seq_gap(Some(10), 10 + MAX_SEQ_GAP + 1), MAX_SEQ_GAP);
+        assert_eq!(seq_gap(Some(10), 10 + MAX_SEQ_GAP + 2), 0);
+        assert_eq!(seq_gap(Some(1), u64::MAX), 0);
+        assert_eq!(seq_gap(Some(u64::MAX), 5), 0);
     }
 }

@@ -27,7 +27,7 @@ mod path;
 mod roadmap;
 mod status;
 
-pub use device::{seq_gap, Contact, DeviceState};
+pub use device::{seq_gap, Contact, DeviceState, MAX_SEQ_GAP};
 pub use feedback::{ContactPlane, Ellipse, Feedback, Mode};
 pub(crate) use path::validate_path;
 pub use path::{Path, WaypointSource};

@@ -7,7 +7,7 @@
 //! through a symlink planted at the path.
 
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The largest scene file read (bytes).
 pub const MAX_SCENE_BYTES: u64 = 16 << 20;
@@ -153,4 +153,20 @@ mod tests {
         write_atomic(&dir.join("sub/dir/file"), b"x").unwrap();
         assert_eq!(std::fs::read(dir.join("sub/dir/file")).unwrap(), b"x");
     }
+}
+
+/// `path` relative to `root`, or its file name alone when it is outside.
+pub fn relative(path: PathBuf, root: &Path) -> PathBuf {
+    let inside = root
+        .canonicalize()
+        .ok()
+        .and_then(|real| {
+            path.canonicalize()
+                .ok()?
+                .strip_prefix(real)
+                .ok()
+                .map(Path::to_owned)
+        })
+        .or_else(|| path.strip_prefix(root).ok().map(Path::to_owned));
+    inside.unwrap_or_else(|| path.file_name().map(PathBuf::from).unwrap_or_default())
 }

@@ -257,3 +257,61 @@ fn bad_passages() {
         assert!(e.contains(expect), "{p}: {e}");
     }
 }
+
+#[test]
+fn a_route_pose_outside_the_bounds_is_refused_by_number() {
+    let text = format!(
+        "{GOOD}\n[[route]]\nposition = [-0.5, 0.0, 0.0]\n[[route]]\nposition = [40.0, 0.0, 0.0]\n"
+    );
+    let e = err(&text);
+    assert!(
+        e.contains("route pose 2") && e.contains("outside the bounds"),
+        "{e}"
+    );
+    let inside = format!(
+        "{GOOD}\n[[route]]\nposition = [-0.5, 0.0, 0.0]\n[[route]]\nposition = [0.9, 0.0, 0.0]\n"
+    );
+    assert_eq!(load_text(&inside).unwrap().route.len(), 2);
+}
+
+#[test]
+fn a_scene_loaded_for_a_peer_reads_no_mesh_outside_its_directory_and_names_no_directory() {
+    let root = dir().join("confined");
+    let scenes = root.join("scenes");
+    std::fs::create_dir_all(scenes.join("parts")).unwrap();
+    // A file outside the scene directory that is not a mesh.
+    std::fs::write(root.join("secret.obj"), "v 0 0 0\nv SECRET-TOKEN-2 1 2\n").unwrap();
+    let cube = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    std::fs::write(scenes.join("parts/part.obj"), cube).unwrap();
+    let scene = |mesh: &str| {
+        GOOD.replace(
+            "box = [0.1, 0.1, 0.1]\n[bounds]",
+            &format!("mesh = \"{mesh}\"\n[bounds]"),
+        )
+    };
+    std::fs::write(scenes.join("outside.toml"), scene("../secret.obj")).unwrap();
+    std::fs::write(scenes.join("inside.toml"), scene("parts/part.obj")).unwrap();
+    std::fs::write(scenes.join("broken.toml"), scene("parts/missing.obj")).unwrap();
+
+    // Loaded locally, the outside mesh is read and its bad line quoted.
+    let local = Scene::load(scenes.join("outside.toml"))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(local.contains("SECRET-TOKEN-2"), "{local}");
+    // For a peer: refused before it is read, and no directory named.
+    let absolute = root.canonicalize().unwrap().display().to_string();
+    for (name, expected) in [
+        ("outside.toml", "is not a file inside the scene directory"),
+        ("broken.toml", "is not a file inside the scene directory"),
+    ] {
+        let e = Scene::load_within(&scenes.join(name), &scenes)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expected), "{e}");
+        assert!(!e.contains("SECRET") && !e.contains(&absolute), "{e}");
+        assert!(e.starts_with(&format!("scene {name}:")), "{e}");
+    }
+    assert!(Scene::load_within(&scenes.join("inside.toml"), &scenes).is_ok());
+}

@@ -46,13 +46,11 @@ pub const SERVER: &str = concat!("hrrtcd ", env!("CARGO_PKG_VERSION"));
 /// Why `load_scene` names no file it may read.
 #[derive(Debug, thiserror::Error)]
 enum SceneFileError {
-    #[error(
-        "scenes are named relative to the daemon's scene directory {}, without '..'",
-        dir.display()
-    )]
-    Outside { dir: PathBuf },
-    #[error("scene directory {}: {why}", dir.display())]
-    Directory { dir: PathBuf, why: std::io::Error },
+    // The replies go to a peer: they name no directory of the daemon's.
+    #[error("scenes are named relative to the daemon's scene directory, without '..'")]
+    Outside,
+    #[error("the daemon's scene directory cannot be read: {why}")]
+    Directory { why: std::io::Error },
     #[error("{0}")]
     Unresolved(std::io::Error),
 }
@@ -73,9 +71,7 @@ impl Control {
     /// (`.toml` may be left out), which must stay inside it, symlinks
     /// resolved. A peer on the control socket may not read the host's files.
     fn scene_file(&self, name: &str) -> Result<PathBuf, SceneFileError> {
-        let refuse = || SceneFileError::Outside {
-            dir: self.scene_dir.clone(),
-        };
+        let refuse = || SceneFileError::Outside;
         let relative = Path::new(name);
         if name.is_empty()
             || !relative
@@ -88,13 +84,10 @@ impl Control {
         if file.extension().is_none() {
             file.set_extension("toml");
         }
-        let dir = self
-            .scene_dir
-            .canonicalize()
-            .map_err(|why| SceneFileError::Directory {
-                dir: self.scene_dir.clone(),
-                why,
-            })?;
+        let dir = self.scene_dir.canonicalize().map_err(|why| {
+            tracing::error!(dir = %self.scene_dir.display(), "scene directory: {why}");
+            SceneFileError::Directory { why }
+        })?;
         let real = file.canonicalize().map_err(SceneFileError::Unresolved)?;
         if !real.starts_with(&dir) {
             return Err(refuse());
@@ -181,7 +174,9 @@ impl Control {
             }
             Request::LoadScene { path } => match self.scene_file(&path) {
                 Err(why) => Err((ErrorCode::SceneError, format!("{path}: {why}"))),
-                Ok(file) => match Scene::load(&file) {
+                // Its meshes stay inside the directory too, and the errors
+                // name files relative to it.
+                Ok(file) => match Scene::load_within(&file, &self.scene_dir) {
                     Ok(scene) => self
                         .order(Command::LoadScene(Arc::new(SceneCtx::new(scene, &file))))
                         .map(|()| Response::LoadScene),

@@ -46,6 +46,34 @@ pub enum MeshError {
     Invalid { path: PathBuf, message: String },
 }
 
+impl MeshError {
+    /// The same error with its file named relative to `root`
+    /// ([`crate::scene::SceneError::relative_to`]).
+    pub fn relative_to(self, root: &Path) -> MeshError {
+        let r = |p: PathBuf| crate::files::relative(p, root);
+        match self {
+            MeshError::Io { path, cause } => MeshError::Io {
+                path: r(path),
+                cause,
+            },
+            MeshError::UnknownFormat { path } => MeshError::UnknownFormat { path: r(path) },
+            MeshError::Syntax {
+                path,
+                line,
+                message,
+            } => MeshError::Syntax {
+                path: r(path),
+                line,
+                message,
+            },
+            MeshError::Invalid { path, message } => MeshError::Invalid {
+                path: r(path),
+                message,
+            },
+        }
+    }
+}
+
 impl Mesh {
     /// Reads an OBJ or STL file (chosen by extension) and multiplies every
     /// coordinate by `scale`.

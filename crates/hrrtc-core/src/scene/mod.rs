@@ -55,6 +55,39 @@ impl Scene {
     /// Reads and validates a scene file; mesh paths are relative to it.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
+        let (text, base) = Scene::read(path)?;
+        let mut scene = Scene::from_toml(&text, &base, path)?;
+        scene.source = Some(path.to_owned());
+        Ok(scene)
+    }
+
+    /// [`Scene::load`] for a scene a remote peer names: every mesh the scene
+    /// loads must be a file inside `root` (one outside is refused before it
+    /// is read), and errors name files relative to `root`. A reply then
+    /// shows neither the daemon's directories nor a word quoted from a file
+    /// outside them (a mesh line that is not a number is quoted, for the
+    /// scene's author). The scene file itself is the caller's to confine.
+    pub fn load_within(path: &Path, root: &Path) -> Result<Scene, SceneError> {
+        let confined = || -> Result<Scene, SceneError> {
+            let root = root.canonicalize().map_err(|cause| SceneError::Io {
+                path: root.to_owned(),
+                cause,
+            })?;
+            let (text, base) = Scene::read(path)?;
+            let file = parse(&text, path)?;
+            let mut scene = Loader {
+                base: &base,
+                label: path,
+                root: Some(&root),
+            }
+            .scene(file)?;
+            scene.source = Some(path.to_owned());
+            Ok(scene)
+        };
+        confined().map_err(|e| e.relative_to(root))
+    }
+
+    fn read(path: &Path) -> Result<(String, PathBuf), SceneError> {
         let io = |cause| SceneError::Io {
             path: path.to_owned(),
             cause,
@@ -66,20 +99,18 @@ impl Scene {
                 "not UTF-8 text",
             ))
         })?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        let mut scene = Scene::from_toml(&text, base, path)?;
-        scene.source = Some(path.to_owned());
-        Ok(scene)
+        Ok((text, path.parent().unwrap_or(Path::new(".")).to_owned()))
     }
 
     /// Parses scene text; `base` resolves mesh paths, `label` names the
     /// scene in errors.
     pub fn from_toml(text: &str, base: &Path, label: &Path) -> Result<Scene, SceneError> {
-        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Toml {
-            path: label.to_owned(),
-            message: one_line(text, &e),
-        })?;
-        Loader { base, label }.scene(file)
+        Loader {
+            base,
+            label,
+            root: None,
+        }
+        .scene(parse(text, label)?)
     }
 
     /// The obstacle the part collides with at `q`, if any.
@@ -90,9 +121,18 @@ impl Scene {
     }
 }
 
+fn parse(text: &str, label: &Path) -> Result<SceneFile, SceneError> {
+    toml::from_str(text).map_err(|e| SceneError::Toml {
+        path: label.to_owned(),
+        message: one_line(text, &e),
+    })
+}
+
 struct Loader<'a> {
     base: &'a Path,
     label: &'a Path,
+    /// Where every mesh must be, for a scene a remote peer named.
+    root: Option<&'a Path>,
 }
 
 impl Loader<'_> {
@@ -193,6 +233,14 @@ impl Loader<'_> {
                 });
             }
         }
+        // The simulated operators follow the route with the arm, which
+        // works inside the bounds: a pose outside is a slip of the author.
+        if let Some(i) = scene.route.iter().position(|q| !scene.space.contains(q)) {
+            return Err(self.invalid(
+                format!("route pose {}", i + 1),
+                format!("outside the bounds {min:?} .. {max:?}"),
+            ));
+        }
         Ok(scene)
     }
 
@@ -243,6 +291,18 @@ impl Loader<'_> {
                 let scale = s.scale.unwrap_or(1.0);
                 if !(scale.is_finite() && scale > 0.0) {
                     return Err(self.invalid(what, format!("scale must be positive, got {scale}")));
+                }
+                let inside = |root: &Path| {
+                    self.base
+                        .join(file)
+                        .canonicalize()
+                        .is_ok_and(|real| real.starts_with(root) && real.is_file())
+                };
+                if self.root.is_some_and(|root| !inside(root)) {
+                    return Err(self.invalid(
+                        what,
+                        format!("mesh '{file}' is not a file inside the scene directory"),
+                    ));
                 }
                 let mut mesh =
                     Mesh::load(&self.base.join(file), scale).map_err(|cause| SceneError::Mesh {

@@ -64,7 +64,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", hrrtc_link::logging::one_line(e.as_ref()));
             ExitCode::from(1)
         }
     }

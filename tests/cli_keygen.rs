@@ -46,3 +46,12 @@ fn keygen_writes_a_private_pair_and_never_overwrites() {
         "the first pair was overwritten"
     );
 }
+
+#[test]
+fn keygen_into_a_missing_directory_says_why_once() {
+    let out = hrrtc(&["keygen", "/nonexistent/hrrtc-keys/arm"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("/nonexistent/hrrtc-keys/arm.key"), "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}

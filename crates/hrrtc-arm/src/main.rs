@@ -98,16 +98,28 @@ struct Args {
     bench_seconds: f64,
 }
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
     hrrtc_link::logging::init("info");
-    let args = Args::parse();
-    if let Some(scenes) = &args.bench {
-        return bench(&args, scenes);
+    let args = match hrrtc_link::logging::parse_args::<Args>() {
+        Ok(args) => args,
+        Err(code) => return code,
+    };
+    let result = if let Some(scenes) = &args.bench {
+        bench(&args, scenes)
+    } else if let Some(host) = &args.connect {
+        connected(&args, host)
+    } else {
+        offline(&args)
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // One line, as hrrtcd and hrrtc print theirs: a usage slip is
+            // not a crash, and gets no backtrace.
+            eprintln!("error: {}", hrrtc_link::logging::one_line(e.as_ref()));
+            std::process::ExitCode::from(1)
+        }
     }
-    if let Some(host) = &args.connect {
-        return connected(&args, host);
-    }
-    offline(&args)
 }
 
 /// The servo rate and the run's length, within what a run can mean: a

@@ -27,6 +27,30 @@ fn servo_rates_and_durations_no_run_can_mean_are_refused() {
 }
 
 #[test]
+fn a_usage_error_is_one_line_without_a_backtrace_whatever_rust_backtrace_says() {
+    for args in [
+        vec!["--rate", "0", "--duration", "1"],
+        vec!["--scene", "/nonexistent/scene.toml", "--duration", "0.1"],
+        vec!["--no-such-flag"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_hrrtc-arm"))
+            .args(&args)
+            .env("RUST_BACKTRACE", "1")
+            .output()
+            .expect("hrrtc-arm runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(!err.to_lowercase().contains("backtrace"), "{args:?}: {err}");
+        let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error")).collect();
+        assert_eq!(errors.len(), 1, "{args:?}: {err}");
+        // The reason is given once.
+        if let Some(reason) = ["No such file", "--rate"].iter().find(|r| err.contains(*r)) {
+            assert_eq!(err.matches(reason).count(), 1, "{args:?}: {err}");
+        }
+    }
+}
+
+#[test]
 fn an_arm_on_another_scene_than_the_daemons_is_warned() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let daemon = hrrtcd::Daemon::start(hrrtcd::DaemonConfig {

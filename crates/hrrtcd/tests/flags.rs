@@ -125,3 +125,12 @@ fn an_endpoint_other_hosts_reach_needs_insecure() {
         "{err}"
     );
 }
+
+#[test]
+fn an_error_gives_its_reason_once() {
+    let out = hrrtcd(&["--scene", "/nonexistent/scene.toml"], None);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+    assert!(err.contains("/nonexistent/scene.toml"), "{err}");
+}

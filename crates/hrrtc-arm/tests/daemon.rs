@@ -151,6 +151,9 @@ fn daemon_and_arm_solve_wall_hole_and_the_status_stream_matches_the_summary() {
     assert!(s.device_states > 0 && report.stats.sent > 0);
     assert!(report.stats.feedback > 0, "{:?}", report.stats);
     assert_eq!(report.stats.invalid, 0);
+    // With one arm, every feedback answers a state it sent: the state is
+    // remembered before it goes out, so a quick answer is not foreign.
+    assert_eq!(report.stats.feedback_foreign, 0, "{:?}", report.stats);
     let streamed_path = path.expect("the path was published");
     assert_eq!(streamed_path.waypoints, solution.waypoints);
     assert_eq!(summary.path_waypoints, Some(solution.waypoints.len()));

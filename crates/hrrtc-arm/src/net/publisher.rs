@@ -125,11 +125,14 @@ pub(super) fn run_publisher(
                 continue;
             }
         };
+        // Remembered before it goes out: over loopback the daemon's answer
+        // can reach the feedback thread before `send` returns here, and was
+        // then refused as an answer to a state this arm did not send (a
+        // dozen warnings a second in every demo). A state that then fails
+        // to go out is never answered, so remembering it costs nothing.
+        sent.push(state.seq, state.t);
         match send_frames(&socket, &frames) {
-            Ok(()) => {
-                sent.push(state.seq, state.t);
-                counters.sent.fetch_add(1, Ordering::Relaxed)
-            }
+            Ok(()) => counters.sent.fetch_add(1, Ordering::Relaxed),
             Err(e) => {
                 log.refused(&format_args!("send failed: {e}"));
                 counters.dropped_send.fetch_add(1, Ordering::Relaxed)

@@ -59,7 +59,12 @@ pub fn read_hello(
     let c_t = key_at(b, 74);
     let tail = &b[106..114];
     nonces.check(tail)?;
-    let zeros = open(&server.with(&c_t), b"CurveZMQHELLO---", tail, &b[114..])?;
+    let zeros = open(
+        &server.with_peer(&c_t)?,
+        b"CurveZMQHELLO---",
+        tail,
+        &b[114..],
+    )?;
     if zeros.iter().any(|&z| z != 0) {
         return Err(CurveError::Box);
     }
@@ -99,7 +104,11 @@ pub fn read_welcome(
     }
     let plain = open(&c_t.with(server), b"WELCOME-", &b[..16], &b[16..])?;
     let cookie = plain[KEY..].try_into().map_err(|_| CurveError::Malformed)?;
-    Ok((key_at(&plain, 0), cookie))
+    let s_t = key_at(&plain, 0);
+    // The server's transient key is boxed by the server, but checked as
+    // every key from the network is.
+    c_t.with_peer(&s_t)?;
+    Ok((s_t, cookie))
 }
 
 /// A new cookie for WELCOME.
@@ -183,7 +192,7 @@ pub fn read_initiate(
     nonces.check(tail)?;
     let client = key_at(&plain, 0);
     let vouched = open(
-        &s_t.with(&client),
+        &s_t.with_peer(&client)?,
         b"VOUCH---",
         &plain[KEY..KEY + 16],
         &plain[KEY + 16..KEY + 16 + 80],
@@ -275,6 +284,67 @@ mod tests {
         // A message boxed the other way round (a reflection) does not open.
         let reflected = server_out.message(0, b"mirror");
         assert_eq!(server_in.read_message(&reflected), Err(CurveError::Box));
+    }
+
+    /// Keys of low order: the all-zero key and the point of order 1 (its
+    /// encoding is 1), whose shared secrets with any key are all zero.
+    const WEAK: [[u8; KEY]; 2] = {
+        let mut one = [0u8; KEY];
+        one[0] = 1;
+        [[0u8; KEY], one]
+    };
+
+    #[test]
+    fn a_hello_or_a_vouch_from_a_key_of_low_order_is_refused() {
+        let (server, client, s_t) = (
+            KeyPair::generate(),
+            KeyPair::generate(),
+            KeyPair::generate(),
+        );
+        for weak in WEAK {
+            // Anyone can make the box of a weak transient key: its shared
+            // secret with the server is all zero, whatever key seals it.
+            let forger = KeyPair::generate();
+            let n = 1u64.to_be_bytes();
+            let signature = seal(&forger.with(&weak), b"CurveZMQHELLO---", &n, &[0u8; 64]);
+            let h = command(b"HELLO", &[&[1, 0], &[0u8; 72], &weak, &n, &signature]);
+            assert_eq!(
+                read_hello(&h, &server, &mut Nonces::default()),
+                Err(CurveError::WeakKey)
+            );
+            // A long-term client key of low order in INITIATE.
+            let c_t = KeyPair::generate();
+            let cookie = cookie();
+            let mut cn = Nonces::default();
+            let forged_vouch = {
+                let n = random::<16>();
+                let mut v = n.to_vec();
+                v.extend(seal(
+                    &forger.with(&weak),
+                    b"VOUCH---",
+                    &n,
+                    &[&c_t.public[..], &server.public[..]].concat(),
+                ));
+                v
+            };
+            // INITIATE naming the weak key as the client's, as
+            // `initiate_with_vouch` lays it out.
+            let n = cn.next();
+            let plain = [&weak[..], &forged_vouch[..]].concat();
+            let boxed = seal(&c_t.with(&s_t.public), b"CurveZMQINITIATE", &n, &plain);
+            let i = command(b"INITIATE", &[&cookie, &n, &boxed]);
+            let read = read_initiate(
+                &i,
+                &cookie,
+                &server.public,
+                &s_t,
+                &c_t.public,
+                &mut Nonces::default(),
+            );
+            assert_eq!(read.map(|_| ()), Err(CurveError::WeakKey));
+        }
+        // A real key still passes.
+        assert!(client.with_peer(&server.public).is_ok());
     }
 
     #[test]

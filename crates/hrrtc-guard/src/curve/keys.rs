@@ -5,6 +5,8 @@
 
 use crypto_box::aead::{Aead, OsRng};
 use crypto_box::{PublicKey, SalsaBox, SecretKey};
+use curve25519_dalek::montgomery::MontgomeryPoint;
+use subtle::ConstantTimeEq;
 
 use super::{CurveError, KEY, MAC};
 
@@ -46,6 +48,18 @@ impl KeyPair {
     /// The box between this key pair and `peer`'s public key.
     pub(super) fn with(&self, peer: &[u8; KEY]) -> SalsaBox {
         SalsaBox::new(&PublicKey::from_bytes(*peer), &self.secret)
+    }
+
+    /// [`Self::with`] for a key that came from the network: a key of low
+    /// order (all zero, say) makes the shared secret all zero whatever this
+    /// side's secret, so anyone could open and forge the boxes. libsodium's
+    /// `crypto_box_beforenm` refuses it; so does this.
+    pub(super) fn with_peer(&self, peer: &[u8; KEY]) -> Result<SalsaBox, CurveError> {
+        let shared = MontgomeryPoint(*peer).mul_clamped(self.secret.to_bytes());
+        if bool::from(shared.as_bytes().ct_eq(&[0u8; KEY])) {
+            return Err(CurveError::WeakKey);
+        }
+        Ok(self.with(peer))
     }
 }
 

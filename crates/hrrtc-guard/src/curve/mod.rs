@@ -59,4 +59,7 @@ pub enum CurveError {
     /// A vouch that does not bind the client's keys to this server.
     #[error("a vouch that does not bind the client's keys to this server")]
     Vouch,
+    /// A peer's key of low order, whose shared secret is all zero.
+    #[error("a key of low order (its shared secret is all zero), as libsodium refuses")]
+    WeakKey,
 }

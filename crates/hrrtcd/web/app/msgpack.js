@@ -93,10 +93,24 @@ class Reader {
   u16() { this.need(2); const x = this.view.getUint16(this.at); this.at += 2; return x; }
   u32() { this.need(4); const x = this.view.getUint32(this.at); this.at += 4; return x; }
   str(n) { this.need(n); const s = fromUtf8.decode(this.buf.subarray(this.at, this.at + n)); this.at += n; return s; }
-  array(n, depth) { const a = new Array(n); for (let i = 0; i < n; i++) a[i] = this.value(depth); return a; }
+  // Every element takes at least a byte: a count beyond the bytes left is
+  // a lie, refused before anything is allocated for it.
+  count(n, perElement) { if (n * perElement > this.buf.length - this.at) throw new Error('msgpack: truncated'); return n; }
+  array(n, depth) {
+    const a = [];
+    for (let i = 0, len = this.count(n, 1); i < len; i++) a.push(this.value(depth));
+    return a;
+  }
+  // Maps from the network have no prototype, so a key named __proto__ (or
+  // constructor) is a key like any other and cannot reach Object.prototype;
+  // the protocol's keys are strings, and any other key is refused.
   map(n, depth) {
-    const m = {};
-    for (let i = 0; i < n; i++) { const k = this.value(depth); m[k] = this.value(depth); }
+    const m = Object.create(null);
+    for (let i = 0, len = this.count(n, 2); i < len; i++) {
+      const k = this.value(depth);
+      if (typeof k !== 'string') throw new Error('msgpack: a map key that is not a string');
+      m[k] = this.value(depth);
+    }
     return m;
   }
   value(depth = 0) {

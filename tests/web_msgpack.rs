@@ -55,7 +55,10 @@ console.log(JSON.stringify({
     assert_eq!(found["inside"], true, "{found}");
     assert_eq!(found["prototype"], true, "{found}");
     assert_eq!(found["polluted"], "no", "{found}");
-    assert_eq!(found["integer_key"], "msgpack: a map key that is not a string");
+    assert_eq!(
+        found["integer_key"],
+        "msgpack: a map key that is not a string"
+    );
     assert_eq!(found["huge_array"], "msgpack: truncated");
     assert_eq!(found["huge_map"], "msgpack: truncated");
     assert_eq!(found["round_trip"], r#"{"v":2,"seq":7,"pose":[0.5,1,2]}"#);

@@ -101,6 +101,22 @@ fn open_nonblocking(path: &Path) -> std::io::Result<std::fs::File> {
     std::fs::File::open(path)
 }
 
+/// `path` relative to `root`, or its file name alone when it is outside.
+pub fn relative(path: PathBuf, root: &Path) -> PathBuf {
+    let inside = root
+        .canonicalize()
+        .ok()
+        .and_then(|real| {
+            path.canonicalize()
+                .ok()?
+                .strip_prefix(real)
+                .ok()
+                .map(Path::to_owned)
+        })
+        .or_else(|| path.strip_prefix(root).ok().map(Path::to_owned));
+    inside.unwrap_or_else(|| path.file_name().map(PathBuf::from).unwrap_or_default())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -153,20 +169,4 @@ mod tests {
         write_atomic(&dir.join("sub/dir/file"), b"x").unwrap();
         assert_eq!(std::fs::read(dir.join("sub/dir/file")).unwrap(), b"x");
     }
-}
-
-/// `path` relative to `root`, or its file name alone when it is outside.
-pub fn relative(path: PathBuf, root: &Path) -> PathBuf {
-    let inside = root
-        .canonicalize()
-        .ok()
-        .and_then(|real| {
-            path.canonicalize()
-                .ok()?
-                .strip_prefix(real)
-                .ok()
-                .map(Path::to_owned)
-        })
-        .or_else(|| path.strip_prefix(root).ok().map(Path::to_owned));
-    inside.unwrap_or_else(|| path.file_name().map(PathBuf::from).unwrap_or_default())
 }

@@ -156,7 +156,7 @@ impl PreparedRun {
 fn load_checkpoint(config: &DaemonConfig) -> Result<Option<Checkpoint>, DaemonError> {
     match (&config.checkpoint, config.resume) {
         (Some(path), true) => {
-            let c = Checkpoint::load(path)?;
+            let c = Checkpoint::load(path, config.max_nodes)?;
             if c.is_none() {
                 tracing::info!(file = %path.display(), "--resume: no checkpoint yet, starting afresh");
             }

@@ -30,12 +30,12 @@ impl SceneCtx {
     pub fn new(scene: Scene, path: &Path) -> Self {
         let detector = ContactDetector::new(&scene.world, DEFAULT_CONTACT_THRESHOLD);
         SceneCtx {
-            scene: Arc::new(scene),
             detector,
             path: path.to_owned(),
             // Unreadable now (moved since it was read): no checkpoint can
             // match it, which is what a resume should see.
-            digest: scene_digest(path).unwrap_or(0),
+            digest: scene_digest(path, &scene.meshes).unwrap_or(0),
+            scene: Arc::new(scene),
         }
     }
 
@@ -48,11 +48,18 @@ impl SceneCtx {
     }
 }
 
-/// The digest of the scene file at `path`, as a checkpoint's
-/// `RunHeader::scene_digest` records it.
-pub fn scene_digest(path: &Path) -> std::io::Result<u64> {
-    hrrtc_core::files::read_regular(path, hrrtc_core::files::MAX_SCENE_BYTES)
-        .map(|b| crate::checkpoint::fnv1a(&b))
+/// The digest of the scene file at `path` and of the mesh files it loads,
+/// as a checkpoint's `RunHeader::scene_digest` records it: FNV-1a 64 over
+/// their bytes in turn (for a scene of boxes, the scene file's alone, as
+/// before meshes were included). A mesh changed since the checkpoint was
+/// written is another scene.
+pub fn scene_digest(path: &Path, meshes: &[PathBuf]) -> std::io::Result<u64> {
+    use hrrtc_core::files::{read_regular, MAX_MESH_BYTES, MAX_SCENE_BYTES};
+    let mut digest = crate::checkpoint::fnv1a(&read_regular(path, MAX_SCENE_BYTES)?);
+    for mesh in meshes {
+        digest = crate::checkpoint::fnv1a_from(digest, &read_regular(mesh, MAX_MESH_BYTES)?);
+    }
+    Ok(digest)
 }
 
 /// The planner's own checks of a scene's start and goal with `params` (a

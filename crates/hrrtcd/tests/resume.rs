@@ -63,7 +63,7 @@ fn kill_9(run: &mut Run) {
 }
 
 fn checkpoint(dir: &Path) -> Checkpoint {
-    Checkpoint::load(&dir.join("ck.bin"))
+    Checkpoint::load(&dir.join("ck.bin"), hrrtcd::config::DEFAULT_MAX_NODES)
         .expect("a readable checkpoint")
         .expect("a checkpoint")
 }
@@ -98,7 +98,9 @@ fn continues(later: &Checkpoint, earlier: &Checkpoint) {
 fn checkpoint_past(dir: &Path, nodes: usize) -> Checkpoint {
     let mut last = None;
     assert!(wait_until(LONG, || {
-        last = Checkpoint::load(&dir.join("ck.bin")).ok().flatten();
+        last = Checkpoint::load(&dir.join("ck.bin"), hrrtcd::config::DEFAULT_MAX_NODES)
+            .ok()
+            .flatten();
         last.as_ref().is_some_and(|c| c.roadmap.nodes.len() > nodes)
     }));
     last.unwrap()

@@ -7,7 +7,9 @@
 //! components merge by size, and a node not yet connected is a component of
 //! one that no merge before its first edge can see.
 
+use crate::geometry::collision::CollisionWorld;
 use crate::roadmap::{NodeSource, Roadmap};
+use crate::space::ConfigSpace;
 use crate::{Config, Real};
 
 use super::PlannerBase;
@@ -93,6 +95,12 @@ pub enum RestoreError {
     BadEdge { index: usize, a: u32, b: u32 },
     #[error("{sources} node sources saved for {nodes} nodes")]
     Sources { sources: usize, nodes: usize },
+    #[error("saved node {0} is not a free configuration of this scene (it collides, or is outside the bounds)")]
+    NodeNotFree(usize),
+    #[error("saved edge {index} ({a}, {b}) is not a free motion in this scene")]
+    EdgeNotFree { index: usize, a: u32, b: u32 },
+    #[error("the saved path {0}")]
+    Path(&'static str),
 }
 
 /// A configuration as a checkpoint stores it.
@@ -138,10 +146,19 @@ impl SavedRoadmap {
 
 impl PlannerBase {
     /// Puts `saved` back into this base, which must be fresh (only the start
-    /// and the goal) and on the problem `saved` came from. The nodes are
-    /// trusted to be valid (they were checked when the run made them); what
-    /// is checked is that the file describes a roadmap of this problem.
-    pub fn restore(&mut self, saved: &SavedRoadmap) -> Result<(), RestoreError> {
+    /// and the goal) and on the problem `saved` came from. Nothing in it is
+    /// trusted: a checkpoint's hash is no defence against whoever can write
+    /// the file, and one edge through a wall would publish a colliding
+    /// path. So the file must describe a roadmap of this problem, every
+    /// node must be free under this base's validator (which checked it when
+    /// the run made it), and every edge must be free of `world`'s obstacles
+    /// ([`motion_is_free`]). The checks are not counted in
+    /// `collision_checks`, which is put back as saved.
+    pub fn restore(
+        &mut self,
+        saved: &SavedRoadmap,
+        world: &CollisionWorld,
+    ) -> Result<(), RestoreError> {
         let n = self.roadmap.node_count();
         if n != 2 || !self.roadmap.edges().is_empty() {
             return Err(RestoreError::NotFresh(n));
@@ -178,6 +195,22 @@ impl PlannerBase {
                 return Err(RestoreError::BadEdge { index, a, b });
             }
         }
+        let (space, validator) = (&self.problem.space, &self.validator);
+        if let Some(i) = nodes
+            .iter()
+            .position(|q| !(space.contains(q) && validator.is_free(q)))
+        {
+            return Err(RestoreError::NodeNotFree(i));
+        }
+        let step = self.settings.resolution / 2.0;
+        let bad = first_failing(saved.edges.len(), |i| {
+            let (a, b) = saved.edges[i];
+            motion_is_free(world, space, &nodes[a as usize], &nodes[b as usize], step)
+        });
+        if let Some(index) = bad {
+            let (a, b) = saved.edges[index];
+            return Err(RestoreError::EdgeNotFree { index, a, b });
+        }
         // Everything checked: from here on nothing fails halfway.
         let mut roadmap = Roadmap::new(self.problem.space.clone());
         let mut added = 0usize;
@@ -197,6 +230,86 @@ impl PlannerBase {
         self.iterations = saved.iterations;
         self.validator.set_checks(saved.collision_checks);
         Ok(())
+    }
+}
+
+/// Whether the motion from `a` to `b` (lerp and slerp) is free of
+/// `world`'s obstacles, checked at steps that move no point of the part
+/// more than `step`: a re-check of an edge the planner certified, which
+/// never refuses one (every configuration of a certified motion is free of
+/// the obstacles themselves) and finds any motion through a wall or a sheet
+/// while `step` is below the part's thickness.
+///
+/// Not the planner's own check, for two reasons: an edge that the planner
+/// cut where its motion was blocked, or that a shortcut split, was checked
+/// at the steps of the motion it came from, which a fresh stepping of the
+/// edge does not repeat; and its obstacles are grown by δ/2, which a
+/// configuration between two of the planner's checks may come closer to.
+pub fn motion_is_free(
+    world: &CollisionWorld,
+    space: &ConfigSpace,
+    a: &Config,
+    b: &Config,
+    step: Real,
+) -> bool {
+    let steps = ((space.distance(a, b) / step).ceil() as usize).max(1);
+    (0..=steps).all(|i| world.is_free(&space.interpolate(a, b, i as Real / steps as Real)))
+}
+
+/// The smallest `i < n` for which `ok(i)` is false, on every core: a
+/// checkpoint of 200,000 edges takes seconds to re-check.
+fn first_failing(n: usize, ok: impl Fn(usize) -> bool + Sync) -> Option<usize> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(16);
+    let chunk = n.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        let ok = &ok;
+        let parts: Vec<_> = (0..n)
+            .step_by(chunk)
+            .map(|from| scope.spawn(move || (from..(from + chunk).min(n)).find(|&i| !ok(i))))
+            .collect();
+        parts
+            .into_iter()
+            .filter_map(|p| p.join().ok().flatten())
+            .min()
+    })
+}
+
+impl PlannerBase {
+    /// Whether `waypoints` (a saved solution) is a path of this problem:
+    /// from its start to its goal, each step free of `world`'s obstacles
+    /// ([`motion_is_free`]).
+    pub fn check_saved_path(
+        &self,
+        waypoints: &[StoredConfig],
+        world: &CollisionWorld,
+    ) -> Result<(), RestoreError> {
+        let path: Option<Vec<Config>> = waypoints.iter().map(config_of_saved).collect();
+        let Some(path) = path else {
+            return Err(RestoreError::Path(
+                "has a waypoint that is not a configuration",
+            ));
+        };
+        let space = &self.problem.space;
+        let (start, goal) = (&self.problem.start, &self.problem.goal);
+        let same = |a: &Config, b: &Config| space.distance(a, b) <= 1e-5;
+        if !(path.first().is_some_and(|q| same(q, start))
+            && path.last().is_some_and(|q| same(q, goal)))
+        {
+            return Err(RestoreError::Path(
+                "does not go from this problem's start to its goal",
+            ));
+        }
+        let step = self.settings.resolution / 2.0;
+        let steps = path.len().saturating_sub(1);
+        let bad = first_failing(steps, |i| {
+            motion_is_free(world, space, &path[i], &path[i + 1], step)
+        });
+        match bad {
+            Some(_) => Err(RestoreError::Path("has a step that is not a free motion")),
+            None => Ok(()),
+        }
     }
 }
 
@@ -229,7 +342,7 @@ mod tests {
         let saved = SavedRoadmap::of(p.base());
         assert!(saved.nodes.len() > 100, "{} nodes", saved.nodes.len());
         let mut q = birrt(&scene, 99);
-        q.base_mut().restore(&saved).unwrap();
+        q.base_mut().restore(&saved, &scene.world).unwrap();
         let (a, b) = (&p.base().roadmap, &q.base().roadmap);
         assert_eq!(SavedRoadmap::of(q.base()), saved);
         assert_eq!(a.component_count(), b.component_count());
@@ -257,37 +370,106 @@ mod tests {
         let mut moved = saved.clone();
         moved.nodes[1][0] += 0.01;
         assert_eq!(
-            fresh().base_mut().restore(&moved),
+            fresh().base_mut().restore(&moved, &scene.world),
             Err(RestoreError::OtherProblem { which: "goal" })
         );
         let mut nan = saved.clone();
         nan.nodes[2][1] = Real::NAN;
         assert_eq!(
-            fresh().base_mut().restore(&nan),
+            fresh().base_mut().restore(&nan, &scene.world),
             Err(RestoreError::BadNode(2))
         );
         let mut twice = saved.clone();
         let (a, b) = twice.edges[0];
         twice.edges.push((b, a));
         assert!(matches!(
-            fresh().base_mut().restore(&twice),
+            fresh().base_mut().restore(&twice, &scene.world),
             Err(RestoreError::BadEdge { .. })
         ));
         let mut edge = saved.clone();
         edge.edges.push((0, saved.nodes.len() as u32));
         assert!(matches!(
-            fresh().base_mut().restore(&edge),
+            fresh().base_mut().restore(&edge, &scene.world),
             Err(RestoreError::BadEdge { .. })
         ));
         let mut twice = fresh();
-        twice.base_mut().restore(&saved).unwrap();
+        twice.base_mut().restore(&saved, &scene.world).unwrap();
         assert!(matches!(
-            twice.base_mut().restore(&saved),
+            twice.base_mut().restore(&saved, &scene.world),
             Err(RestoreError::NotFresh(_))
         ));
         assert_eq!(
-            fresh().base_mut().restore(&SavedRoadmap::default()),
+            fresh()
+                .base_mut()
+                .restore(&SavedRoadmap::default(), &scene.world),
             Err(RestoreError::TooFew(0))
         );
+    }
+
+    #[test]
+    fn a_forged_roadmap_or_path_through_a_wall_is_refused() {
+        // narrow_tunnels' start and goal are in different chambers: the
+        // straight motion between them goes through the plates.
+        let scene = scene();
+        let fresh = || birrt(&scene, 1);
+        let (start, goal) = (saved_config(&scene.start), saved_config(&scene.goal));
+        let forged = SavedRoadmap {
+            nodes: vec![start, goal],
+            edges: vec![(0, 1)],
+            sources: vec![NodeSource::Start, NodeSource::Goal],
+            iterations: 1,
+            collision_checks: 1,
+        };
+        assert_eq!(
+            fresh().base_mut().restore(&forged, &scene.world),
+            Err(RestoreError::EdgeNotFree {
+                index: 0,
+                a: 0,
+                b: 1
+            })
+        );
+        assert!(matches!(
+            fresh()
+                .base()
+                .check_saved_path(&[start, goal], &scene.world),
+            Err(RestoreError::Path(_))
+        ));
+        // A node inside an obstacle, or outside the bounds.
+        let plate = scene.world.obstacles[0].pose.translation.vector;
+        for bad in [
+            [plate.x, plate.y, plate.z, 0.0, 0.0, 0.0, 1.0],
+            [40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ] {
+            let node = SavedRoadmap {
+                nodes: vec![start, goal, bad],
+                edges: vec![],
+                sources: vec![NodeSource::Start, NodeSource::Goal, NodeSource::Random],
+                ..forged.clone()
+            };
+            assert_eq!(
+                fresh().base_mut().restore(&node, &scene.world),
+                Err(RestoreError::NodeNotFree(2))
+            );
+        }
+        // A real run's roadmap and a real path still pass, and the checks
+        // made to verify them are not counted.
+        let mut p = birrt(&scene, 3);
+        for _ in 0..2000 {
+            p.step();
+        }
+        let saved = SavedRoadmap::of(p.base());
+        let mut q = fresh();
+        q.base_mut().restore(&saved, &scene.world).unwrap();
+        assert_eq!(q.base().validator.checks(), saved.collision_checks);
+        let route: Vec<StoredConfig> = scene.route.iter().map(saved_config).collect();
+        let space = &scene.space;
+        let dense: Vec<StoredConfig> = (0..route.len() - 1)
+            .flat_map(|i| {
+                let (a, b) = (&scene.route[i], &scene.route[i + 1]);
+                (0..50).map(move |k| saved_config(&space.interpolate(a, b, k as Real / 50.0)))
+            })
+            .chain(std::iter::once(*route.last().unwrap()))
+            .collect();
+        assert_eq!(q.base().check_saved_path(&dense, &scene.world), Ok(()));
     }
 }

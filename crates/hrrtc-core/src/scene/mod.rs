@@ -46,6 +46,9 @@ pub struct Scene {
     pub passages: Vec<Passage>,
     pub resolution: Option<Real>,
     pub range: Option<Real>,
+    /// The mesh files the scene loaded (the part's first), as opened: what
+    /// a digest of the scene must cover beside its own file.
+    pub meshes: Vec<PathBuf>,
 }
 
 /// The most obstacles a scene may have (a million took 2.7 GB to load).
@@ -215,6 +218,10 @@ impl Loader<'_> {
             space,
             resolution: f.resolution,
             range: f.range,
+            meshes: std::iter::once(&f.part)
+                .chain(f.obstacles.iter().map(|o| &o.shape))
+                .filter_map(|s| s.mesh.as_ref().map(|m| self.base.join(m)))
+                .collect(),
         };
         for (which, q) in [("start", &scene.start), ("goal", &scene.goal)] {
             if !scene.space.contains(q) {

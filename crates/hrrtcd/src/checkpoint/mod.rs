@@ -28,12 +28,23 @@ use crate::params::PlannerParams;
 pub use writer::{spawn, Checkpointer, Growth, Update};
 
 const MAGIC: &[u8; 8] = b"HRRTC-CK";
-// 2: node sources.
-const FORMAT: u32 = 2;
+// 2: node sources. 3: the scene digest covers the scene's mesh files, so a
+// checkpoint of format 2 would be refused as another scene.
+const FORMAT: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 8;
 /// The largest checkpoint read back: 10⁸ nodes (the node cap's maximum)
 /// with their edges are about 3.6 GB.
 pub const MAX_CHECKPOINT_BYTES: u64 = 4 << 30;
+/// What a node takes in a checkpoint at most, with its share of edges: 36
+/// bytes for its configuration, one for its source, and 11 an edge (the
+/// shipped scenes' roadmaps have 2 edges a node; room is left for 8).
+const BYTES_PER_NODE: u64 = 36 + 1 + 8 * 11;
+
+/// The largest checkpoint a run capped at `max_nodes` nodes can write: a
+/// larger file is refused before it is read.
+pub fn max_bytes(max_nodes: usize) -> u64 {
+    (HEADER as u64 + (1 << 20) + BYTES_PER_NODE * max_nodes as u64).min(MAX_CHECKPOINT_BYTES)
+}
 
 /// What a run is, as the checkpoint records it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -41,7 +52,8 @@ pub struct RunHeader {
     pub scene_name: String,
     /// The scene file, as the daemon opened it.
     pub scene_path: PathBuf,
-    /// FNV-1a 64 of the scene file's bytes (mesh files not included).
+    /// FNV-1a 64 of the scene file's bytes, then of each mesh file's it
+    /// loads (`scene::scene_digest`).
     pub scene_digest: u64,
     pub params: PlannerParams,
 }
@@ -106,12 +118,18 @@ pub enum FormatError {
     Sources,
     #[error("the saved solution is not a path")]
     Solution,
+    #[error("it holds {nodes} nodes, more than the {max} nodes --max-nodes allows; resume with a larger --max-nodes")]
+    TooManyNodes { nodes: usize, max: usize },
 }
 
 /// FNV-1a, 64 bits: a cheap check that the payload is the one written, not
 /// a defence against someone who can write the file.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a_from(0xcbf2_9ce4_8422_2325, bytes)
+}
+
+/// FNV-1a 64 of `bytes` following bytes whose hash is `h`.
+pub fn fnv1a_from(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
@@ -205,25 +223,35 @@ impl Checkpoint {
         Ok(())
     }
 
-    /// The checkpoint at `path`; `Ok(None)` when there is none.
-    pub fn load(path: &Path) -> Result<Option<Checkpoint>, CheckpointError> {
+    /// The checkpoint at `path` of a run capped at `max_nodes` nodes;
+    /// `Ok(None)` when there is none. A file larger than such a run can
+    /// write ([`max_bytes`]) is refused before it is read, and one that
+    /// holds more nodes after it is decoded.
+    pub fn load(path: &Path, max_nodes: usize) -> Result<Option<Checkpoint>, CheckpointError> {
         match std::fs::symlink_metadata(path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             _ => {}
         }
         let bytes =
-            hrrtc_core::files::read_regular(path, MAX_CHECKPOINT_BYTES).map_err(|source| {
+            hrrtc_core::files::read_regular(path, max_bytes(max_nodes)).map_err(|source| {
                 CheckpointError::Read {
                     path: path.to_owned(),
                     source,
                 }
             })?;
-        Checkpoint::from_bytes(&bytes)
-            .map(Some)
-            .map_err(|why| CheckpointError::Format {
-                path: path.to_owned(),
-                why,
-            })
+        let format = |why| CheckpointError::Format {
+            path: path.to_owned(),
+            why,
+        };
+        let c = Checkpoint::from_bytes(&bytes).map_err(format)?;
+        let nodes = c.roadmap.nodes.len();
+        if nodes > max_nodes {
+            return Err(format(FormatError::TooManyNodes {
+                nodes,
+                max: max_nodes,
+            }));
+        }
+        Ok(Some(c))
     }
 }
 

@@ -80,10 +80,25 @@ impl Resumed {
             params.interactive(),
         )
         .map_err(ResumeError::Planner)?;
+        let checking = Instant::now();
         planner
             .base_mut()
-            .restore(&checkpoint.roadmap)
+            .restore(&checkpoint.roadmap, &scene.world)
             .map_err(ResumeError::Roadmap)?;
+        // The path a solved checkpoint publishes is re-checked too: it is
+        // what `get_path` returns and `--path-out` writes.
+        if let Some(solution) = &checkpoint.solution {
+            planner
+                .base()
+                .check_saved_path(&solution.waypoints, &scene.world)
+                .map_err(ResumeError::Roadmap)?;
+        }
+        tracing::info!(
+            nodes = checkpoint.roadmap.nodes.len(),
+            edges = checkpoint.roadmap.edges.len(),
+            seconds = checking.elapsed().as_secs_f64(),
+            "checkpoint re-checked: every node free, every edge and the path free motions"
+        );
         Ok(Resumed {
             planner,
             checkpoint: checkpoint.clone_without_roadmap(),

@@ -76,6 +76,11 @@ pub enum LinkError {
     Guard(#[from] guard::GuardError),
     #[error("not sent: {0}")]
     Encode(#[from] hrrtc_proto::EncodeError),
+    #[error(
+        "{endpoint}: only tcp:// endpoints are guarded (the limits on frames, messages and \
+         subscriptions, and CURVE); use tcp://127.0.0.1:PORT on one machine"
+    )]
+    Unguarded { endpoint: String },
 }
 
 /// The error of a socket call on `endpoint`, for `map_err`.

@@ -98,7 +98,6 @@ fn limits(kind: zmq::SocketType, o: &SocketOptions) -> Limits {
 
 /// The guard a socket has, kept alive as long as the socket.
 enum Guard {
-    None,
     Front(Front),
     Dial(Dial),
 }
@@ -114,7 +113,6 @@ impl Guarded {
     /// What the guard let in and turned away (`None` without a guard).
     pub fn guard_counters(&self) -> Option<&Arc<Counters>> {
         match &self.guard {
-            Guard::None => None,
             Guard::Front(f) => Some(f.counters()),
             Guard::Dial(d) => Some(d.counters()),
         }
@@ -145,42 +143,44 @@ fn configure(s: &zmq::Socket, o: &SocketOptions) -> Result<(), zmq::Error> {
     Ok(())
 }
 
+/// Every endpoint a program binds or connects to is the guard's: an
+/// `ipc://` or `inproc://` one would reach libzmq directly, without the
+/// guard's limits (an endless multipart message there grew the daemon by
+/// 131 MB at 4 MiB and killed it at 16 MiB) and without CURVE (a client
+/// with no key could shut the daemon down). Refused, in one line.
+fn guarded(endpoint: &str) -> Result<(), LinkError> {
+    if endpoint.starts_with("tcp://") {
+        Ok(())
+    } else {
+        Err(LinkError::Unguarded {
+            endpoint: endpoint.to_string(),
+        })
+    }
+}
+
 /// A socket of `kind` bound to `endpoint`, and the endpoint it actually
-/// bound (a `*` port resolved). A `tcp://` endpoint is the guard's: libzmq
-/// binds a private `ipc://` endpoint behind it.
+/// bound (a `*` port resolved). The endpoint is `tcp://` ([`guarded`]),
+/// and the guard's: libzmq binds a private `ipc://` endpoint behind it.
 pub fn bind(
     ctx: &zmq::Context,
     kind: zmq::SocketType,
     endpoint: &str,
     o: &SocketOptions,
 ) -> Result<(Guarded, String), LinkError> {
+    guarded(endpoint)?;
     let err = socket_error("cannot bind", endpoint);
     let s = ctx.socket(kind).map_err(&err)?;
     configure(&s, o).map_err(&err)?;
     s.set_handshake_ivl(millis(HANDSHAKE_TIMEOUT))
         .map_err(&err)?;
-    if endpoint.starts_with("tcp://") {
-        let (inner, dir) = Front::inner()?;
-        s.bind(&inner).map_err(&err)?;
-        let front = Front::start(endpoint, dir, limits(kind, o))?;
-        let bound = front.endpoint().to_string();
-        return Ok((
-            Guarded {
-                socket: s,
-                guard: Guard::Front(front),
-            },
-            bound,
-        ));
-    }
-    s.bind(endpoint).map_err(&err)?;
-    let bound = match s.get_last_endpoint() {
-        Ok(Ok(e)) => e,
-        _ => endpoint.to_string(),
-    };
+    let (inner, dir) = Front::inner()?;
+    s.bind(&inner).map_err(&err)?;
+    let front = Front::start(endpoint, dir, limits(kind, o))?;
+    let bound = front.endpoint().to_string();
     Ok((
         Guarded {
             socket: s,
-            guard: Guard::None,
+            guard: Guard::Front(front),
         },
         bound,
     ))
@@ -194,20 +194,18 @@ pub fn connect(
     endpoint: &str,
     o: &SocketOptions,
 ) -> Result<Guarded, LinkError> {
+    guarded(endpoint)?;
     let err = socket_error("cannot connect to", endpoint);
     let s = ctx.socket(kind).map_err(&err)?;
     configure(&s, o).map_err(&err)?;
     s.set_reconnect_ivl(millis(RECONNECT_INTERVAL))
         .map_err(&err)?;
-    let guard = if endpoint.starts_with("tcp://") {
-        let dial = Dial::start(endpoint, limits(kind, o))?;
-        s.connect(dial.endpoint()).map_err(&err)?;
-        Guard::Dial(dial)
-    } else {
-        s.connect(endpoint).map_err(&err)?;
-        Guard::None
-    };
-    Ok(Guarded { socket: s, guard })
+    let dial = Dial::start(endpoint, limits(kind, o))?;
+    s.connect(dial.endpoint()).map_err(&err)?;
+    Ok(Guarded {
+        socket: s,
+        guard: Guard::Dial(dial),
+    })
 }
 
 #[doc(hidden)]

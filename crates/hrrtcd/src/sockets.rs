@@ -80,7 +80,7 @@ impl Sockets {
         })
     }
 
-    /// The guards' counters (none for `ipc://` or `inproc://` endpoints).
+    /// The guards' counters (every endpoint is `tcp://`, behind a guard).
     pub fn guards(&self) -> Vec<Arc<guard::Counters>> {
         [&self.device, &self.publish, &self.control]
             .iter()

@@ -19,8 +19,8 @@ pub struct StatusView {
     pub planner: View,
     pub device: Arc<DeviceCounts>,
     pub link: Arc<LinkReport>,
-    /// The guards' counters of the three sockets (none for `ipc://` or
-    /// `inproc://` endpoints).
+    /// The guards' counters of the three sockets (every endpoint is
+    /// `tcp://`, behind a guard).
     pub guards: Vec<Arc<guard::Counters>>,
     /// The web gateway's counters (zeros without a gateway).
     pub web: Arc<crate::web::Counters>,

@@ -134,3 +134,44 @@ fn an_error_gives_its_reason_once() {
     assert_eq!(err.matches("No such file").count(), 1, "{err}");
     assert!(err.contains("/nonexistent/scene.toml"), "{err}");
 }
+
+#[test]
+fn an_endpoint_the_guard_cannot_cover_is_refused_in_one_line() {
+    for (flag, endpoint) in [
+        ("--control", "ipc:///tmp/hrrtcd-flags-control"),
+        ("--device", "inproc://device"),
+    ] {
+        let mut args = vec![
+            ("--device", "tcp://127.0.0.1:*"),
+            ("--publish", "tcp://127.0.0.1:*"),
+            ("--control", "tcp://127.0.0.1:*"),
+        ];
+        args.retain(|(f, _)| *f != flag);
+        args.push((flag, endpoint));
+        // A daemon that binds the endpoint after all would serve for ever:
+        // it gets a generous deadline, then is stopped and the test fails.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_hrrtcd"))
+            .args(args.iter().flat_map(|(f, e)| [*f, *e]))
+            .env("RUST_LOG", "error")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("hrrtcd runs");
+        let exited = hrrtc_link::testing::wait_until(std::time::Duration::from_secs(60), || {
+            matches!(child.try_wait(), Ok(Some(_)))
+        });
+        if !exited {
+            let _ = child.kill();
+        }
+        let out = child.wait_with_output().unwrap();
+        assert!(exited, "hrrtcd served {endpoint}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{endpoint}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{endpoint}: {err}");
+        assert!(
+            err.contains("only tcp:// endpoints are guarded"),
+            "{endpoint}: {err}"
+        );
+        assert!(err.contains(endpoint), "{err}");
+    }
+}

@@ -115,9 +115,7 @@ where
                             tokio::time::sleep(Duration::from_millis(10)).await;
                             continue;
                         };
-                        let Some((slot, id)) = gate.admit(peer) else {
-                            continue;
-                        };
+                        let (slot, id) = gate.admit(peer);
                         let g = gate.clone();
                         let run = relay(conn, gate.clone(), slot);
                         let task = relays.spawn(async move {

@@ -68,8 +68,8 @@ impl Dial {
                 let _ = outside.set_nodelay(true);
                 match &l.security {
                     Security::Client(client) => {
-                        secure::dial(outside, inside, client, l.rules, l.handshake, || {
-                            slot.handshaken()
+                        secure::dial(outside, inside, client, l.rules, l.handshake, |event| {
+                            slot.report(event)
                         })
                         .await
                     }
@@ -79,7 +79,7 @@ impl Dial {
                             inside,
                             zmtp::Reader::new(l.rules),
                             l.handshake,
-                            || slot.handshaken(),
+                            |event| slot.report(event),
                         )
                         .await
                     }

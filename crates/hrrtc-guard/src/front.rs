@@ -70,7 +70,7 @@ impl Front {
                             server,
                             l.rules,
                             l.handshake,
-                            || slot.handshaken(),
+                            |event| slot.report(event),
                         )
                         .await
                     }
@@ -83,7 +83,7 @@ impl Front {
                             inside,
                             zmtp::Reader::new(l.rules),
                             l.handshake,
-                            || slot.handshaken(),
+                            |event| slot.report(event),
                         )
                         .await
                     }

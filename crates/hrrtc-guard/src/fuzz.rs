@@ -259,14 +259,14 @@ fn handshake(options: u8, bytes: &[u8]) {
                     allowed: HashSet::from([f.client.public]),
                 };
                 let inside = async { Ok(Script::new(&libzmq)) };
-                secure::serve(peer, inside, &server, rules, deadline, || {}).await
+                secure::serve(peer, inside, &server, rules, deadline, |_| true).await
             } else {
                 let client = CurveClient {
                     keys: f.client.clone(),
                     server: f.server.public,
                 };
                 let inside = Script::new(&libzmq);
-                secure::dial(peer, inside, &client, rules, deadline, || {}).await
+                secure::dial(peer, inside, &client, rules, deadline, |_| true).await
             }
         })
     });

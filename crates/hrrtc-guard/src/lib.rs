@@ -58,7 +58,7 @@ use std::time::Duration;
 pub use counters::{total, Counters, Counts};
 pub use dial::Dial;
 pub use front::{Front, InnerDir};
-pub use relay::Ending;
+pub use relay::{Ending, Handshake};
 pub use secure::{CurveClient, CurveServer};
 pub use zmtp::{Breach, Rules};
 

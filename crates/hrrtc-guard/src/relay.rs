@@ -17,7 +17,22 @@ pub enum Ending {
     Breach(Breach),
     /// The untrusted side did not finish the handshake in time.
     HandshakeTimeout,
+    /// The handshake was complete, but the socket had all its connections.
+    Full,
 }
+
+/// What a relay tells the socket's admission of the untrusted side's
+/// handshake.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Handshake {
+    /// A step further: the greeting complete, or (CURVE) a HELLO that opens.
+    Advanced,
+    /// Complete. The answer says whether the connection may go on.
+    Complete,
+}
+
+/// A ZMTP greeting's length.
+const GREETING: usize = 64;
 
 /// Bytes read at once from the untrusted side: each read is inspected and
 /// forwarded whole, so this bounds what the guard holds per connection.
@@ -47,15 +62,15 @@ where
     }
 }
 
-/// Relays until either side ends. `handshaken` is called once, when the
-/// untrusted side's handshake is complete (a connection then stops being
-/// one that a newcomer may evict).
+/// Relays until either side ends. `report` hears the untrusted side's
+/// handshake: its greeting, then its end, before that reaches the trusted
+/// side; false at the end (the socket has its connections) ends the relay.
 pub async fn relay<U, T>(
     untrusted: U,
     trusted: T,
     mut reader: Reader,
     handshake: Duration,
-    handshaken: impl FnOnce(),
+    mut report: impl FnMut(Handshake) -> bool,
 ) -> Ending
 where
     U: AsyncRead + AsyncWrite + Unpin,
@@ -65,7 +80,7 @@ where
     let (mut tr, mut tw) = tokio::io::split(trusted);
     let inward = async {
         let deadline = Instant::now() + handshake;
-        let mut handshaken = Some(handshaken);
+        let (mut greeted, mut done, mut received) = (false, false, 0usize);
         let mut buf = vec![0u8; CHUNK];
         loop {
             let read = if reader.handshaken() {
@@ -83,9 +98,15 @@ where
             if let Err(b) = reader.feed(&buf[..n]) {
                 return Ending::Breach(b);
             }
-            if reader.handshaken() {
-                if let Some(f) = handshaken.take() {
-                    f();
+            received = received.saturating_add(n);
+            if !greeted && received >= GREETING {
+                greeted = true;
+                report(Handshake::Advanced);
+            }
+            if !done && reader.handshaken() {
+                done = true;
+                if !report(Handshake::Complete) {
+                    return Ending::Full;
                 }
             }
             if tw.write_all(&buf[..n]).await.is_err() {

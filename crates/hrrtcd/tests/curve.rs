@@ -174,3 +174,85 @@ fn with_a_device_key_only_that_key_is_the_device() {
     }));
     daemon.join().unwrap();
 }
+
+#[test]
+fn a_flood_of_keyless_stalled_handshakes_keeps_neither_the_device_nor_a_client_out() {
+    // Under CURVE a peer without a key can open connections but never
+    // finish a handshake. They wait in the guard's handshake pool and hold
+    // no connection slot, so the keyed device (the socket's one slot) gets
+    // in while the flood goes on, and the control socket still answers.
+    let k = keys("curve-flood");
+    let mut config = common::config(Some("wall_hole"), false);
+    config.curve = Some(curve(&k, None));
+    common::logs();
+    let daemon = hrrtcd::Daemon::start(config).unwrap();
+    let e = daemon.endpoints().clone();
+    let port = |ep: &str| ep.rsplit(':').next().unwrap().parse::<u16>().unwrap();
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flood = {
+        let (stop, device) = (stop.clone(), port(&e.device));
+        std::thread::spawn(move || {
+            // Half a greeting, then silence; 400 held open, the oldest
+            // replaced by a new one as fast as the loopback takes them.
+            let mut held = std::collections::VecDeque::new();
+            let mut opened = 0u64;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                if let Ok(mut s) = std::net::TcpStream::connect(("127.0.0.1", device)) {
+                    use std::io::Write;
+                    let _ = s.write_all(&[0xff, 0, 0, 0, 0, 0, 0, 0]);
+                    held.push_back(s);
+                    opened += 1;
+                }
+                if held.len() > 400 {
+                    held.pop_front();
+                }
+            }
+            opened
+        })
+    };
+    // Let the flood fill the pool first.
+    assert!(wait_until(LONG, || daemon.status().connections.evicted > 200));
+    let ctx = zmq::Context::new();
+    let options = SocketOptions {
+        immediate: true,
+        security: client(&k.arm, &k.daemon),
+        ..SocketOptions::client()
+    };
+    let pose = hrrtc_proto::Pose::new([-0.35, -0.25, -0.2], [0.0, 0.0, 0.0, 1.0]);
+    let mut waits = Vec::new();
+    let mut answers = Vec::new();
+    let mut control =
+        ControlClient::connect_with(&ctx, &e.control, LONG, client(&k.front_end, &k.daemon))
+            .unwrap();
+    for trial in 0..20 {
+        let before = daemon.status().device_states;
+        let started = std::time::Instant::now();
+        let mut arm = DevicePublisher::connect_with(&ctx, &e.device, &options).unwrap();
+        let mut t = 0.0;
+        let counted = wait_until(LONG, || {
+            t += 0.004;
+            let _ = arm.send_resting(t, pose);
+            std::thread::sleep(Duration::from_millis(2));
+            daemon.status().device_states > before
+        });
+        assert!(counted, "trial {trial}: the device never got in");
+        waits.push(started.elapsed());
+        drop(arm);
+        // The next trial's device is a new one: this one gone quiet first.
+        assert!(wait_until(LONG, || daemon.status().link == hrrtc_proto::Link::Stale));
+        let asked = std::time::Instant::now();
+        control.hello("during the flood").unwrap();
+        answers.push(asked.elapsed());
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let opened = flood.join().unwrap();
+    let slowest = waits.iter().max().unwrap();
+    let slowest_answer = answers.iter().max().unwrap();
+    eprintln!(
+        "flood: {opened} connections; the device's states counted after at most {slowest:?}; \
+         the control socket answered within {slowest_answer:?}"
+    );
+    assert!(*slowest <= Duration::from_secs(1), "{waits:?}");
+    assert!(*slowest_answer <= Duration::from_secs(1), "{answers:?}");
+    daemon.join().unwrap();
+}

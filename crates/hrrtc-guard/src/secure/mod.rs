@@ -15,7 +15,7 @@ use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::time::Instant;
 
 use crate::curve::{self, KeyPair, Nonces, KEY};
-use crate::relay::Ending;
+use crate::relay::{Ending, Handshake};
 use crate::zmtp::{frame, greeting, Breach, Rules, FLAG_COMMAND};
 use frames::{null_handshake, primed_reader, read_command, read_greeting, Fail};
 use tunnel::relay;
@@ -46,7 +46,7 @@ pub async fn serve<U, T, F>(
     server: &CurveServer,
     rules: Rules,
     handshake: Duration,
-    handshaken: impl FnOnce(),
+    mut report: impl FnMut(Handshake) -> bool,
 ) -> Ending
 where
     U: AsyncRead + AsyncWrite + Unpin,
@@ -64,9 +64,11 @@ where
             .await
             .map_err(|_| Fail::Breach(Breach::Greeting))?;
         let minor = read_greeting(&g, b"CURVE")?;
+        report(Handshake::Advanced);
         let mut nonces = Nonces::default();
         let hello = read_command(&mut outside, HANDSHAKE_FRAME).await?;
         let c_t = curve::read_hello(&hello, &server.keys, &mut nonces)?;
+        report(Handshake::Advanced);
         let s_t = KeyPair::generate();
         let cookie = curve::cookie();
         let welcome = curve::welcome(&server.keys, &c_t, &s_t, &cookie);
@@ -103,7 +105,9 @@ where
         Ok(Err(f)) => return f.into(),
         Ok(Ok(v)) => v,
     };
-    handshaken();
+    if !report(Handshake::Complete) {
+        return Ending::Full;
+    }
     let (sealer, opener) = curve::channel(&s_t, &c_t, true, nonces);
     relay(outside, inside, sealer, opener, reader, rules).await
 }
@@ -116,7 +120,7 @@ pub async fn dial<U, T>(
     client: &CurveClient,
     rules: Rules,
     handshake: Duration,
-    handshaken: impl FnOnce(),
+    mut report: impl FnMut(Handshake) -> bool,
 ) -> Ending
 where
     U: AsyncRead + AsyncWrite + Unpin,
@@ -157,7 +161,9 @@ where
         Ok(Err(f)) => return f.into(),
         Ok(Ok(v)) => v,
     };
-    handshaken();
+    if !report(Handshake::Complete) {
+        return Ending::Full;
+    }
     let (sealer, opener) = curve::channel(&c_t, &s_t, false, nonces);
     relay(outside, inside, sealer, opener, reader, rules).await
 }

@@ -152,7 +152,7 @@ impl ObbTree {
 
     /// Calls `leaf(i, j)` for each pair of triangles (of `self`, of `other`)
     /// whose boxes, `self`'s placed in `other`'s frame by `rotation` and
-    /// `translation` and grown by `margin()`, overlap; stops when `leaf`
+    /// `translation`, come within `margin()` ([`separation`]); stops when `leaf`
     /// returns true, and says whether it did. `margin` is read at each pair
     /// of nodes, so a search for the closest pair can shrink it.
     pub fn pairs(
@@ -173,25 +173,32 @@ impl ObbTree {
             if !overlap(&a.obb, rotation, translation, &b.obb, margin()) {
                 continue;
             }
-            match (a.leaf, b.leaf) {
-                (true, true) => {
+            match self.open(other, i, j) {
+                None => {
                     if leaf(a.child, b.child) {
                         return true;
                     }
                 }
-                // Open the larger box, or the one that is not a leaf.
-                (false, true) => stack.extend([(a.child, j), (a.child + 1, j)]),
-                (true, false) => stack.extend([(i, b.child), (i, b.child + 1)]),
-                (false, false) => {
-                    if a.obb.half.max() >= b.obb.half.max() {
-                        stack.extend([(a.child, j), (a.child + 1, j)]);
-                    } else {
-                        stack.extend([(i, b.child), (i, b.child + 1)]);
-                    }
-                }
+                Some(children) => stack.extend(children),
             }
         }
         false
+    }
+
+    /// The two pairs of nodes that nodes `i` (of `self`) and `j` (of
+    /// `other`) open into: the larger box's children with the other, or the
+    /// children of the one that is not a leaf; none for two leaves.
+    fn open(&self, other: &ObbTree, i: u32, j: u32) -> Option<[(u32, u32); 2]> {
+        let (a, b) = (&self.nodes[i as usize], &other.nodes[j as usize]);
+        let mine = [(a.child, j), (a.child + 1, j)];
+        let theirs = [(i, b.child), (i, b.child + 1)];
+        match (a.leaf, b.leaf) {
+            (true, true) => None,
+            (false, true) => Some(mine),
+            (true, false) => Some(theirs),
+            (false, false) if a.obb.half.max() >= b.obb.half.max() => Some(mine),
+            (false, false) => Some(theirs),
+        }
     }
 }
 
@@ -223,22 +230,13 @@ impl ObbTree {
             if g > bound() {
                 continue;
             }
-            let (a, b) = (&self.nodes[i as usize], &other.nodes[j as usize]);
-            let children = match (a.leaf, b.leaf) {
-                (true, true) => {
-                    if leaf(a.child, b.child) {
-                        return true;
-                    }
-                    continue;
+            let Some([(i1, j1), (i2, j2)]) = self.open(other, i, j) else {
+                let (a, b) = (&self.nodes[i as usize], &other.nodes[j as usize]);
+                if leaf(a.child, b.child) {
+                    return true;
                 }
-                (false, true) => [(a.child, j), (a.child + 1, j)],
-                (true, false) => [(i, b.child), (i, b.child + 1)],
-                (false, false) if a.obb.half.max() >= b.obb.half.max() => {
-                    [(a.child, j), (a.child + 1, j)]
-                }
-                (false, false) => [(i, b.child), (i, b.child + 1)],
+                continue;
             };
-            let [(i1, j1), (i2, j2)] = children;
             let (g1, g2) = (gap(i1, j1), gap(i2, j2));
             // The nearer is pushed last, to be popped first.
             if g1 <= g2 {

@@ -310,3 +310,54 @@ fn clients_that_never_read_lose_messages_not_the_daemons_memory() {
     drop(stalled);
     d.stop();
 }
+
+#[test]
+fn slow_request_heads_do_not_keep_page_loads_out() {
+    // 100 connections that send a request head one byte at a time (the
+    // slowloris attack) held open and renewed, while real page loads come:
+    // the slow heads hold no connection slot, only places in the pool of
+    // heads, which a newcomer takes from the oldest.
+    let (d, web) = daemon(Some("wall_hole"), false, None);
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (ready, in_place) = std::sync::mpsc::channel();
+    let slow = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut held: Vec<TcpStream> = Vec::new();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                held.retain_mut(|s| s.write_all(b"X").is_ok());
+                while held.len() < 100 {
+                    let Ok(mut s) = TcpStream::connect(web) else {
+                        break;
+                    };
+                    let _ = s.write_all(b"GET / HTTP/1.1\r\nX-Slow: ");
+                    held.push(s);
+                }
+                let _ = ready.send(());
+                // A byte a fifth of a second from each: slow, never silent.
+                std::thread::sleep(Duration::from_millis(200));
+            }
+        })
+    };
+    // The slow heads are in before the loads start.
+    in_place
+        .recv_timeout(Duration::from_secs(30))
+        .expect("the slow heads connect");
+    let (mut served, mut slowest) = (0, Duration::ZERO);
+    for _ in 0..60 {
+        let asked = std::time::Instant::now();
+        let (code, body) = get(web, "/");
+        let took = asked.elapsed();
+        if code == 200 && !body.is_empty() && took <= Duration::from_secs(2) {
+            served += 1;
+        }
+        slowest = slowest.max(took);
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    slow.join().unwrap();
+    assert!(
+        served >= 57,
+        "{served} of 60 page loads served, the slowest in {slowest:?}"
+    );
+    d.stop();
+}

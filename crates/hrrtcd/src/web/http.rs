@@ -3,7 +3,9 @@
 //! to a WebSocket, which `tokio-tungstenite` answers once the gateway's own
 //! rules let it (this gateway's host, a page of its origin, a free place).
 //! One request per connection; anything else is answered with its status
-//! code and counted as refused.
+//! code and counted as refused. A connection takes one of the
+//! [`MAX_CONNECTIONS`] slots only once its head is in: until then it waits
+//! in a pool of [`HEADS`], whose oldest a newcomer closes when it is full.
 
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
@@ -26,6 +28,15 @@ const MAX_HEAD: usize = 8 * 1024;
 const HEAD_TIMEOUT: Duration = Duration::from_secs(5);
 /// The pause after a failed accept.
 const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
+/// Connections still sending their request head, at most: they hold no
+/// connection slot, and when there are more the oldest is closed. A
+/// browser sends its head at once; a slow client (slowloris) that sends a
+/// byte now and then only takes the place of another slow one.
+const HEADS: usize = 128;
+
+/// The connections still sending their head, oldest first.
+type HeadQueue = std::collections::VecDeque<(u64, tokio::task::AbortHandle)>;
+type Heads = std::sync::Mutex<HeadQueue>;
 
 pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, mut shutdown: Shutdown) {
     let listener = match TcpListener::from_std(listener) {
@@ -36,6 +47,7 @@ pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, mut shutdown:
         }
     };
     let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    let heads: Arc<Heads> = Arc::default();
     let mut next_id = 0u64;
     loop {
         let accepted = tokio::select! {
@@ -47,18 +59,36 @@ pub async fn serve(listener: std::net::TcpListener, hub: Arc<Hub>, mut shutdown:
             tokio::time::sleep(ACCEPT_BACKOFF).await;
             continue;
         };
-        let Ok(slot) = slots.clone().try_acquire_owned() else {
-            Counters::add(&hub.counters.refused);
-            drop(stream);
-            continue;
-        };
+        let mut waiting = lock(&heads);
+        if waiting.len() >= HEADS {
+            if let Some((_, task)) = waiting.pop_front() {
+                task.abort();
+                Counters::add(&hub.counters.refused);
+            }
+        }
         next_id += 1;
-        let (hub, id) = (hub.clone(), next_id);
-        tokio::spawn(async move {
-            connection(stream, hub, id).await;
+        let (hub, id, slots, mine) = (hub.clone(), next_id, slots.clone(), heads.clone());
+        let task = tokio::spawn(async move {
+            let mut stream = stream;
+            let _ = stream.set_nodelay(true);
+            let head = tokio::time::timeout(HEAD_TIMEOUT, read_head(&mut stream)).await;
+            lock(&mine).retain(|(i, _)| *i != id);
+            // The head is in: now the connection takes a slot.
+            let Ok(slot) = slots.try_acquire_owned() else {
+                Counters::add(&hub.counters.refused);
+                return;
+            };
+            connection(stream, head, hub, id).await;
             drop(slot);
         });
+        if !task.is_finished() {
+            waiting.push_back((id, task.abort_handle()));
+        }
     }
+}
+
+fn lock(heads: &Heads) -> std::sync::MutexGuard<'_, HeadQueue> {
+    heads.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// A parsed request head.
@@ -170,9 +200,12 @@ async fn refuse(stream: &mut TcpStream, counters: &Counters, status: &str, why: 
     respond(stream, status, "text/plain; charset=utf-8", why.as_bytes()).await;
 }
 
-async fn connection(mut stream: TcpStream, hub: Arc<Hub>, id: u64) {
-    let _ = stream.set_nodelay(true);
-    let Ok(head) = tokio::time::timeout(HEAD_TIMEOUT, read_head(&mut stream)).await else {
+/// What reading a request head came to: the head, no head, or no head in
+/// time.
+type HeadRead = Result<Result<(Head, Vec<u8>), NoHead>, tokio::time::error::Elapsed>;
+
+async fn connection(mut stream: TcpStream, head: HeadRead, hub: Arc<Hub>, id: u64) {
+    let Ok(head) = head else {
         Counters::add(&hub.counters.refused);
         return;
     };

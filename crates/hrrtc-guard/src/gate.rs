@@ -18,9 +18,9 @@ use crate::{Counters, Limits};
 /// holds no connection slot (the device socket has one), so a peer that
 /// opens connections and never finishes their handshake (a keyless peer
 /// under CURVE) cannot keep a real one out. When the pool is full a
-/// newcomer evicts the oldest handshake; to evict a real peer's, which
-/// takes a millisecond or two, a flood would have to open this many
-/// connections in that time.
+/// newcomer evicts one ([`Gate::admit`]); to evict a real peer's, which
+/// takes a millisecond or two and gets further than a stalled one, a flood
+/// from its address would have to open this many connections in that time.
 pub(crate) const HANDSHAKES: usize = 256;
 
 /// Who holds which connection slot of one guarded socket.

@@ -152,7 +152,12 @@ fn a_websocket_client_sees_the_streams_asks_the_daemon_and_drives() {
     let mut ws = ws(web);
     let status: Status = decode(&next_on(&mut ws, "status")).unwrap();
     assert_eq!(status.scene.as_deref(), Some("narrow_tunnels"));
-    assert_eq!(status.web.clients, 1);
+    // A status made just before this client was counted may still reach
+    // it first; a later one counts it.
+    assert!(wait_until(Duration::from_secs(10), || {
+        let status: Status = decode(&next_on(&mut ws, "status")).unwrap();
+        status.web.clients == 1
+    }));
     let reply = request(&mut ws, 7, Command::GetScene { first: 0 });
     let Ok(Response::GetScene(scene)) = reply.outcome else {
         panic!("{reply:?}")
@@ -214,6 +219,11 @@ fn hostile_websocket_input_is_refused_and_counted_and_planning_goes_on() {
     let closed = |control: &mut Control| web_counters(control).closed;
     w.send(Message::Text("hello".into())).unwrap();
     assert!(wait_until(Duration::from_secs(5), || closed(&mut control) == 1));
+    // Each raw client is kept until the gateway has closed it: one dropped
+    // at once resets its connection (the streams it never read are still
+    // queued), and on a busy machine the reset can reach the gateway
+    // before the frame does, which is a client gone, not a refusal.
+    let mut raws = Vec::new();
     for frame in [
         vec![0x83u8, 0x80, 0, 0, 0, 0],
         [
@@ -226,8 +236,10 @@ fn hostile_websocket_input_is_refused_and_counted_and_planning_goes_on() {
         let mut raw = ws(web);
         let _ = raw.get_mut().write_all(&frame);
         let _ = raw.get_mut().write_all(&[0u8; 4096]);
+        raws.push(raw);
     }
-    assert!(wait_until(Duration::from_secs(5), || closed(&mut control) == 3));
+    assert!(wait_until(Duration::from_secs(30), || closed(&mut control) == 3));
+    drop(raws);
     assert!(hrrtc_link::attack::rss() < before + (16 << 20));
 
     // A page of another origin may not open the socket.

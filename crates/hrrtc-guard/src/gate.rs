@@ -210,8 +210,9 @@ impl Gate {
             Ending::Full => {
                 self.counters.refused.fetch_add(1, Ordering::Relaxed);
                 self.log(&format_args!(
-                    "a connection refused after its handshake: the socket has its {} connections",
-                    self.limits.max_connections
+                    "a connection refused after its handshake: the socket has its {} \
+                     connections, or its address its {}",
+                    self.limits.max_connections, self.limits.max_per_peer
                 ));
             }
             Ending::Breach(b) => {

@@ -102,19 +102,19 @@ enum Guard {
     Dial(Dial),
 }
 
-/// A libzmq socket and, for `tcp://`, the guard in front of it. It derefs to
-/// the socket; dropping it closes the socket, then the guard.
+/// A libzmq socket and the guard in front of it. It derefs to the socket;
+/// dropping it closes the socket, then the guard.
 pub struct Guarded {
     socket: zmq::Socket,
     guard: Guard,
 }
 
 impl Guarded {
-    /// What the guard let in and turned away (`None` without a guard).
-    pub fn guard_counters(&self) -> Option<&Arc<Counters>> {
+    /// What the guard let in and turned away.
+    pub fn guard_counters(&self) -> &Arc<Counters> {
         match &self.guard {
-            Guard::Front(f) => Some(f.counters()),
-            Guard::Dial(d) => Some(d.counters()),
+            Guard::Front(f) => f.counters(),
+            Guard::Dial(d) => d.counters(),
         }
     }
 }

@@ -90,7 +90,7 @@ fn a_libzmq_curve_client_gets_its_answers_through_the_guard() {
         "{}",
         String::from_utf8_lossy(&child.stderr)
     );
-    let c = router.guard_counters().unwrap().snapshot();
+    let c = router.guard_counters().snapshot();
     assert_eq!(c.authentication, 0, "{c:?}");
     assert!(c.accepted >= 1);
 }
@@ -204,7 +204,7 @@ fn unknown_clients_and_clients_without_the_server_key_are_refused() {
             "a wrong server key",
         ),
     ] {
-        let before = router.guard_counters().unwrap().snapshot().authentication;
+        let before = router.guard_counters().snapshot().authentication;
         // A second is plenty for a reply on loopback; none must come.
         let out = peer(&[
             "client",
@@ -220,17 +220,16 @@ fn unknown_clients_and_clients_without_the_server_key_are_refused() {
             "{what}: a request got through"
         );
         assert!(
-            router.guard_counters().unwrap().snapshot().authentication > before,
+            router.guard_counters().snapshot().authentication > before,
             "{what}: not counted"
         );
     }
     // A NULL peer is refused at the greeting.
-    let before = router.guard_counters().unwrap().snapshot().greeting;
+    let before = router.guard_counters().snapshot().greeting;
     let mut s = std::net::TcpStream::connect(endpoint.trim_start_matches("tcp://")).unwrap();
     let _ = hrrtc_link::attack::handshake(&mut s, "REQ");
     assert!(wait_until(Duration::from_secs(5), || router
         .guard_counters()
-        .unwrap()
         .snapshot()
         .greeting
         > before));

@@ -84,7 +84,7 @@ impl Sockets {
     pub fn guards(&self) -> Vec<Arc<guard::Counters>> {
         [&self.device, &self.publish, &self.control]
             .iter()
-            .filter_map(|s| s.guard_counters().cloned())
+            .map(|s| s.guard_counters().clone())
             .collect()
     }
 }

@@ -153,7 +153,7 @@ impl NetArm {
         let (publish, feedback) = connect(&net)?;
         let guards = [&publish, &feedback]
             .iter()
-            .filter_map(|s| s.guard_counters().cloned())
+            .map(|s| s.guard_counters().clone())
             .collect();
         let stop = Arc::new(AtomicBool::new(false));
         let counters = Arc::new(Counters::default());

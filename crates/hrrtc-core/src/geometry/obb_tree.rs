@@ -200,9 +200,7 @@ impl ObbTree {
             (false, false) => Some(theirs),
         }
     }
-}
 
-impl ObbTree {
     /// As [`Self::pairs`], for a search of the closest pair: pairs of boxes
     /// farther apart than `bound()` are pruned, and of the two pairs a node
     /// opens into the nearer is visited first, so that the bound tightens

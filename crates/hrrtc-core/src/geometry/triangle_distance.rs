@@ -127,13 +127,21 @@ pub fn normal(t: &Tri) -> Option<V> {
     (n.norm_squared() >= TINY).then(|| n.normalize())
 }
 
-/// Whether the plane of `t` has all of `u` farther than `margin` on one side.
-fn plane_separates(t: &Tri, u: &Tri, margin: f64) -> bool {
+/// How far the plane of `t` keeps all of `u` on one side: the height of
+/// `u`'s nearest corner, or 0 when `u` has corners on both sides (or `t`
+/// no plane).
+fn plane_height(t: &Tri, u: &Tri) -> f64 {
     let Some(n) = normal(t) else {
-        return false;
+        return 0.0;
     };
     let h = u.map(|p| (p - t[0]).dot(&n));
-    h.iter().all(|&x| x > margin) || h.iter().all(|&x| x < -margin)
+    if h.iter().all(|&x| x > 0.0) {
+        h.iter().copied().fold(f64::INFINITY, f64::min)
+    } else if h.iter().all(|&x| x < 0.0) {
+        -h.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    } else {
+        0.0
+    }
 }
 
 /// The distance between `s` and `t` and their closest points (on `s`, on
@@ -173,7 +181,7 @@ pub fn distance(s: &Tri, t: &Tri) -> (f64, V, V) {
 }
 
 /// A lower bound on the distance between `s` and `t`, cheap beside
-/// [`distance`] (a tenth of its cost): the widest gap between their shadows
+/// [`distance`]: the widest gap between their shadows
 /// on three axes, each triangle's normal and the line through their
 /// centroids (0 when every shadow overlaps).
 ///
@@ -204,25 +212,14 @@ pub fn lower_bound(s: &Tri, t: &Tri) -> f64 {
 /// triangle's corners on one side (0 when neither plane does): a lower
 /// bound on their distance.
 pub fn plane_gap(s: &Tri, t: &Tri) -> f64 {
-    let side = |t: &Tri, u: &Tri| {
-        let Some(n) = normal(t) else {
-            return 0.0;
-        };
-        let h = u.map(|p| (p - t[0]).dot(&n));
-        if h.iter().all(|&x| x > 0.0) {
-            h.iter().copied().fold(f64::INFINITY, f64::min)
-        } else if h.iter().all(|&x| x < 0.0) {
-            -h.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        } else {
-            0.0
-        }
-    };
-    side(t, s).max(side(s, t))
+    plane_height(t, s).max(plane_height(s, t))
 }
 
 /// Whether `s` and `t` come within `margin` of each other (touching counts).
 pub fn within(s: &Tri, t: &Tri, margin: f64) -> bool {
-    if plane_separates(s, t, margin) || plane_separates(t, s, margin) {
+    // The planes first, one at a time: either may tell the pair apart
+    // without the other or the exact distance.
+    if plane_height(s, t) > margin || plane_height(t, s) > margin {
         return false;
     }
     distance(s, t).0 <= margin

@@ -231,6 +231,41 @@ impl PlannerBase {
         self.validator.set_checks(saved.collision_checks);
         Ok(())
     }
+
+    /// Whether `waypoints` (a saved solution) is a path of this problem:
+    /// from its start to its goal, each step free of `world`'s obstacles
+    /// ([`motion_is_free`]).
+    pub fn check_saved_path(
+        &self,
+        waypoints: &[StoredConfig],
+        world: &CollisionWorld,
+    ) -> Result<(), RestoreError> {
+        let path: Option<Vec<Config>> = waypoints.iter().map(config_of_saved).collect();
+        let Some(path) = path else {
+            return Err(RestoreError::Path(
+                "has a waypoint that is not a configuration",
+            ));
+        };
+        let space = &self.problem.space;
+        let (start, goal) = (&self.problem.start, &self.problem.goal);
+        let same = |a: &Config, b: &Config| space.distance(a, b) <= 1e-5;
+        if !(path.first().is_some_and(|q| same(q, start))
+            && path.last().is_some_and(|q| same(q, goal)))
+        {
+            return Err(RestoreError::Path(
+                "does not go from this problem's start to its goal",
+            ));
+        }
+        let step = self.settings.resolution / 2.0;
+        let steps = path.len().saturating_sub(1);
+        let bad = first_failing(steps, |i| {
+            motion_is_free(world, space, &path[i], &path[i + 1], step)
+        });
+        match bad {
+            Some(_) => Err(RestoreError::Path("has a step that is not a free motion")),
+            None => Ok(()),
+        }
+    }
 }
 
 /// Whether the motion from `a` to `b` (lerp and slerp) is free of
@@ -274,43 +309,6 @@ fn first_failing(n: usize, ok: impl Fn(usize) -> bool + Sync) -> Option<usize> {
             .filter_map(|p| p.join().ok().flatten())
             .min()
     })
-}
-
-impl PlannerBase {
-    /// Whether `waypoints` (a saved solution) is a path of this problem:
-    /// from its start to its goal, each step free of `world`'s obstacles
-    /// ([`motion_is_free`]).
-    pub fn check_saved_path(
-        &self,
-        waypoints: &[StoredConfig],
-        world: &CollisionWorld,
-    ) -> Result<(), RestoreError> {
-        let path: Option<Vec<Config>> = waypoints.iter().map(config_of_saved).collect();
-        let Some(path) = path else {
-            return Err(RestoreError::Path(
-                "has a waypoint that is not a configuration",
-            ));
-        };
-        let space = &self.problem.space;
-        let (start, goal) = (&self.problem.start, &self.problem.goal);
-        let same = |a: &Config, b: &Config| space.distance(a, b) <= 1e-5;
-        if !(path.first().is_some_and(|q| same(q, start))
-            && path.last().is_some_and(|q| same(q, goal)))
-        {
-            return Err(RestoreError::Path(
-                "does not go from this problem's start to its goal",
-            ));
-        }
-        let step = self.settings.resolution / 2.0;
-        let steps = path.len().saturating_sub(1);
-        let bad = first_failing(steps, |i| {
-            motion_is_free(world, space, &path[i], &path[i + 1], step)
-        });
-        match bad {
-            Some(_) => Err(RestoreError::Path("has a step that is not a free motion")),
-            None => Ok(()),
-        }
-    }
 }
 
 #[cfg(test)]

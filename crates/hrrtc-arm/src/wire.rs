@@ -138,6 +138,7 @@ mod tests {
             ellipse: None,
             pose: None,
             handle: None,
+            received_t: None,
         };
         let g = guidance(&f);
         assert_eq!((g.force.x, g.torque.z), (1.0, 0.5));

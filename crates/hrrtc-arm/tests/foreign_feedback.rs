@@ -27,6 +27,7 @@ fn feedback(device_seq: u64, device_t: f64, seq: u64) -> Vec<Vec<u8>> {
         ellipse: None,
         pose: None,
         handle: None,
+        received_t: None,
     };
     encode_stream(&fb).unwrap().to_vec()
 }

@@ -48,7 +48,7 @@ pub use scene::{Bounds, MeshChunk, SceneInfo, SceneObstacle, Shape, MESH_CHUNK_T
 pub use stream::{
     decode_event, seq_gap, Adaptive, Connections, Contact, ContactPlane, DeviceState, Dropped,
     Ellipse, Event, Feedback, Link, Mode, Path, PlannerState, Projection, RoadmapDelta,
-    SourceCounts, Sources, Status, WaypointSource, Web, MAX_SEQ_GAP,
+    RoadmapPage, SourceCounts, Sources, Status, WaypointSource, Web, MAX_SEQ_GAP,
 };
 pub use topic::Topic;
 pub use validate::{Invalid, Problem};

@@ -38,6 +38,12 @@ pub struct SceneInfo {
     /// Obstacles `first`, `first + 1`, ...: as many as fit one reply. Ask
     /// again with `first` = `first + len(obstacles)` until `obstacles_total`.
     pub obstacles: Vec<SceneObstacle>,
+    /// The roadmap generation ([`crate::Status::generation`]) when the page
+    /// was made: pages of one scene all carry the same, so a client paging
+    /// obstacles sees a `load_scene` in between. Absent from older daemons'
+    /// replies (then 0).
+    #[serde(default)]
+    pub generation: u64,
 }
 
 /// An axis-aligned box in the scene frame (m).

@@ -783,14 +783,14 @@ fn the_encoder_refuses_what_the_decoder_would() {
         first_node: u64::MAX,
         nodes: vec![Pose::IDENTITY; 2],
         edges: vec![[u64::MAX - 1, 0]],
-        sources: vec![],
+        ..RoadmapDelta::default()
     };
     assert!(encode(&d).is_ok());
     let d = RoadmapDelta {
         first_node: u64::MAX,
         nodes: vec![Pose::IDENTITY],
         edges: vec![[u64::MAX, 0]],
-        sources: vec![],
+        ..RoadmapDelta::default()
     };
     assert!(matches!(
         encode(&d),
@@ -814,12 +814,28 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
     let far = Pose::new([-577.0, 577.0, -577.0], [0.5, -0.5, 0.5, -0.5]);
     let first = u64::MAX - MAX_DELTA_NODES as u64;
     let delta = RoadmapDelta {
+        seq: u64::MAX,
+        generation: u64::MAX,
         first_node: first,
+        first_edge: u64::MAX - MAX_DELTA_EDGES as u64,
         nodes: vec![far; MAX_DELTA_NODES],
         edges: (0..MAX_DELTA_EDGES as u64)
             .map(|i| [first + i % 256, first + (i + 1) % 256])
             .collect(),
         sources: vec![WaypointSource::Operator; MAX_DELTA_NODES],
+    };
+    // The largest page of `get_roadmap`: a full delta's content, with the
+    // largest numbers.
+    let page = RoadmapPage {
+        generation: u64::MAX,
+        delta_seq: Some(u64::MAX),
+        nodes_total: u64::MAX,
+        edges_total: u64::MAX,
+        first_node: delta.first_node,
+        first_edge: delta.first_edge,
+        nodes: delta.nodes.clone(),
+        sources: delta.sources.clone(),
+        edges: delta.edges.clone(),
     };
     // A chunk of triangles that share no vertex, at the largest
     // coordinates, with the largest obstacle names in a page of them.
@@ -841,6 +857,9 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
     };
     let sizes = [
         encode(&delta).unwrap().len(),
+        encode(&Reply::ok(u64::MAX, Response::GetRoadmap(Box::new(page))))
+            .unwrap()
+            .len(),
         encode(&Reply::ok(u64::MAX, Response::GetPath(path.clone())))
             .unwrap()
             .len(),

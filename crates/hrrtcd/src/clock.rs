@@ -19,4 +19,10 @@ impl Clock {
     pub fn now(&self) -> f64 {
         self.epoch.elapsed().as_secs_f64()
     }
+
+    /// Seconds on the daemon's clock at `t` (0 for an instant before the
+    /// daemon started).
+    pub fn at(&self, t: Instant) -> f64 {
+        t.saturating_duration_since(self.epoch).as_secs_f64()
+    }
 }

@@ -220,8 +220,12 @@ impl Control {
                         c.scene.world.obstacles.len()
                     ),
                 )),
+                // The generation read before the scene: a load in between
+                // shows as a newer generation later, never the reverse.
                 Some(c) => Ok(Response::GetScene(Box::new(scene_wire::scene_info(
-                    &c.scene, first,
+                    &c.scene,
+                    first,
+                    self.status.planner.published.generation(),
                 )))),
             },
             Request::GetMesh { mesh, chunk } => match self.scene() {
@@ -230,6 +234,16 @@ impl Control {
                     .map(Response::GetMesh)
                     .map_err(|why| (ErrorCode::InvalidParam, why.to_string())),
             },
+            Request::GetRoadmap {
+                first_node,
+                first_edge,
+            } => self
+                .status
+                .planner
+                .published
+                .page(first_node, first_edge)
+                .map(|p| Response::GetRoadmap(Box::new(p)))
+                .map_err(|why| (ErrorCode::InvalidParam, why.to_string())),
         })
     }
 

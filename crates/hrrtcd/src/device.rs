@@ -17,7 +17,7 @@ use crate::scene::SceneSlot;
 use crate::shutdown::Shutdown;
 use crate::MAX_PARTS;
 
-/// A device state and when it was read.
+/// A device state and when it was read off the socket.
 pub struct Arrival {
     pub state: DeviceState,
     pub at: Instant,
@@ -105,7 +105,10 @@ impl DeviceThread {
                 match accepted {
                     Ok(state) => {
                         c.device_states += 1;
-                        newest = Some(state);
+                        newest = Some(Arrival {
+                            state,
+                            at: Instant::now(),
+                        });
                     }
                     Err(Refused { error, .. }) => {
                         c.dropped.count(&error);
@@ -113,11 +116,8 @@ impl DeviceThread {
                     }
                 }
             }
-            if let Some(state) = newest {
-                out.publish(Arrival {
-                    state,
-                    at: Instant::now(),
-                });
+            if let Some(arrival) = newest {
+                out.publish(arrival);
             }
         }
     }

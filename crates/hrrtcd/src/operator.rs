@@ -143,6 +143,7 @@ impl OperatorThread {
             fb.device_t = state.t;
             fb.pose = Some(state.pose);
             fb.handle = Some(state.handle);
+            fb.received_t = Some(self.clock.at(arrival.at));
             feedback_seq += 1;
             match self.out.try_send(Outgoing::Feedback(Box::new(fb))) {
                 Ok(()) => report.feedback_sent.fetch_add(1, Ordering::Relaxed),
@@ -214,6 +215,7 @@ impl OperatorThread {
             ellipse,
             pose: None,
             handle: None,
+            received_t: None,
         };
         // An ellipse rounded out of the protocol's tolerances in f32 is left
         // out rather than the whole feedback lost.

@@ -11,7 +11,10 @@ pub enum Outgoing {
     /// configurations: they are converted by the publisher, off the
     /// planner's thread.
     Roadmap {
+        seq: u64,
+        generation: u64,
         first_node: u64,
+        first_edge: u64,
         nodes: Vec<Config>,
         edges: Vec<[u64; 2]>,
         sources: Vec<WaypointSource>,

@@ -71,12 +71,18 @@ impl Publisher {
         match m {
             Outgoing::Feedback(f) => self.send(f.as_ref()),
             Outgoing::Roadmap {
+                seq,
+                generation,
                 first_node,
+                first_edge,
                 nodes,
                 edges,
                 sources,
             } => self.send(&RoadmapDelta {
+                seq,
+                generation,
                 first_node,
+                first_edge,
                 nodes: nodes.iter().map(pose_from_config).collect(),
                 edges,
                 sources,

@@ -84,8 +84,8 @@ fn name(s: &str, otherwise: impl FnOnce() -> String) -> String {
 }
 
 /// The scene's facts and its obstacles from `first` on, as many as fit in
-/// one reply (at least one, while any is left).
-pub fn scene_info(scene: &Scene, first: u64) -> SceneInfo {
+/// one reply (at least one, while any is left), in roadmap `generation`.
+pub fn scene_info(scene: &Scene, first: u64, generation: u64) -> SceneInfo {
     let mut number = 0;
     let part_triangles = scene.part_mesh.triangles.len();
     let (min, max) = (scene.space.min, scene.space.max);
@@ -103,6 +103,7 @@ pub fn scene_info(scene: &Scene, first: u64) -> SceneInfo {
         obstacles_total: scene.world.obstacles.len() as u64,
         first,
         obstacles: Vec::new(),
+        generation,
     };
     let mut used = rmp_serde::to_vec_named(&info).map_or(MAX_FRAME_BYTES, |b| b.len());
     for (i, o) in scene.world.obstacles.iter().enumerate() {

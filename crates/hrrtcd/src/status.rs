@@ -43,6 +43,7 @@ impl StatusView {
             device_states: device.device_states,
             dropped: device.dropped,
             scene: scene.map(|c| c.scene.name.clone()),
+            generation: self.planner.published.generation(),
             connections: guard::total(self.guards.iter().map(|c| &**c)),
             web: self.web.snapshot(),
             ..counters

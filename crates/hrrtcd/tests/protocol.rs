@@ -68,6 +68,9 @@ fn contact_is_the_daemons_and_the_feedback_shows_the_plane_it_samples() {
     let f = answer(&mut device, &watch, &far);
     assert_eq!(f.mode, Mode::Operator, "{f:?}");
     assert!(f.plane.is_none() && f.ellipse.is_none());
+    // When the daemon read the state, on its own clock: before it answered.
+    let received = f.received_t.expect("the receive time");
+    assert!(received > 0.0 && received <= f.t, "{f:?}");
 
     // 2 mm from the wall (within the 3 mm threshold), reporting nothing, a
     // wrong normal would not matter either: contact, on the wall's plane.

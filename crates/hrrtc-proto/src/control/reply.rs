@@ -10,7 +10,9 @@ use super::hello::{validate_hello_info, HelloInfo};
 use super::params::{validate_param_values, ParamValues};
 use crate::codec::{clip, from_body, wire::Wire, DecodeError, Head, Loose, Message};
 use crate::scene::{validate_chunk, validate_scene, MeshChunk, SceneInfo};
-use crate::stream::{validate_path, validate_status, Path, Status};
+use crate::stream::{
+    validate_path, validate_roadmap_page, validate_status, Path, RoadmapPage, Status,
+};
 use crate::validate::{self as check, Invalid};
 
 /// The daemon's answer to one request.
@@ -62,6 +64,8 @@ pub enum Response {
     /// Boxed: a page of obstacles is large.
     GetScene(Box<SceneInfo>),
     GetMesh(MeshChunk),
+    /// Boxed: a page of nodes and edges is large.
+    GetRoadmap(Box<RoadmapPage>),
 }
 
 impl Response {
@@ -80,6 +84,7 @@ impl Response {
             Response::Shutdown => "shutdown",
             Response::GetScene(_) => "get_scene",
             Response::GetMesh(_) => "get_mesh",
+            Response::GetRoadmap(_) => "get_roadmap",
         }
     }
 }
@@ -103,6 +108,7 @@ enum ResultOut<'a> {
     Path(&'a Path),
     Scene(&'a SceneInfo),
     Mesh(&'a MeshChunk),
+    Roadmap(&'a RoadmapPage),
     Nothing(Nothing),
 }
 
@@ -130,6 +136,7 @@ impl Serialize for Reply {
                     Response::GetPath(p) => ResultOut::Path(p),
                     Response::GetScene(s) => ResultOut::Scene(s),
                     Response::GetMesh(m) => ResultOut::Mesh(m),
+                    Response::GetRoadmap(p) => ResultOut::Roadmap(p),
                     _ => ResultOut::Nothing(Nothing {}),
                 };
                 (true, Some(r.command()), None, Some(result))
@@ -187,6 +194,7 @@ impl Reply {
             Some("get_path") => read(payload, Response::GetPath),
             Some("get_scene") => read(payload, |s| Response::GetScene(Box::new(s))),
             Some("get_mesh") => read(payload, Response::GetMesh),
+            Some("get_roadmap") => read(payload, |p| Response::GetRoadmap(Box::new(p))),
             Some("load_scene") => read(payload, nothing(Response::LoadScene)),
             Some("set_params") => read(payload, nothing(Response::SetParams)),
             Some("start") => read(payload, nothing(Response::Start)),
@@ -223,6 +231,7 @@ impl Message for Reply {
             Ok(Response::GetPath(p)) => validate_path(p).map_err(in_result),
             Ok(Response::GetScene(s)) => validate_scene(s).map_err(in_result),
             Ok(Response::GetMesh(m)) => validate_chunk(m).map_err(in_result),
+            Ok(Response::GetRoadmap(p)) => validate_roadmap_page(p).map_err(in_result),
             Ok(_) => Ok(()),
         }
     }

@@ -1,5 +1,5 @@
 //! A client's request: the envelope `{v, id, cmd, ...arguments}` (PROTOCOL.md
-//! section 10), the twelve commands with the argument keys each takes, and
+//! section 10), the thirteen commands with the argument keys each takes, and
 //! [`decode_request`], which reads any frame, however malformed, into either
 //! a request or the [`Rejection`] to answer it with.
 
@@ -60,11 +60,21 @@ pub enum Command {
     /// Replies with one chunk of a mesh that `get_scene` names
     /// ([`MeshChunk`](crate::MeshChunk)).
     GetMesh { mesh: u64, chunk: u64 },
+    /// Replies with a page of the roadmap as the deltas have carried it
+    /// ([`RoadmapPage`](crate::RoadmapPage)): nodes from `first_node` on,
+    /// edges from `first_edge` on, so a client that missed deltas catches
+    /// up from where it stands.
+    GetRoadmap {
+        #[serde(default)]
+        first_node: u64,
+        #[serde(default)]
+        first_edge: u64,
+    },
 }
 
 impl Command {
     /// Every command's `cmd`.
-    pub const NAMES: [&'static str; 12] = [
+    pub const NAMES: [&'static str; 13] = [
         "hello",
         "load_scene",
         "set_params",
@@ -77,6 +87,7 @@ impl Command {
         "shutdown",
         "get_scene",
         "get_mesh",
+        "get_roadmap",
     ];
 
     /// The command's `cmd`.
@@ -94,6 +105,7 @@ impl Command {
             Command::Shutdown => "shutdown",
             Command::GetScene { .. } => "get_scene",
             Command::GetMesh { .. } => "get_mesh",
+            Command::GetRoadmap { .. } => "get_roadmap",
         }
     }
 
@@ -105,6 +117,7 @@ impl Command {
             "set_params" => &Params::FIELDS,
             "get_scene" => &["first"],
             "get_mesh" => &["mesh", "chunk"],
+            "get_roadmap" => &["first_node", "first_edge"],
             "get_params" | "start" | "pause" | "reset" | "get_status" | "get_path" | "shutdown" => {
                 &[]
             }

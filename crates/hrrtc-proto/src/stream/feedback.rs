@@ -42,6 +42,12 @@ pub struct Feedback {
     pub pose: Option<Pose>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub handle: Option<Pose>,
+    /// When the daemon read the answered device state (s, the daemon's
+    /// clock, as `t`): `t - received_t` is the daemon's own share of the
+    /// round trip, the rest is the link's. Absent from older daemons'
+    /// feedback.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub received_t: Option<f64>,
 }
 
 /// The planner's mode as the operator should see it.

@@ -12,7 +12,7 @@
 //! - `feedback`: [`Feedback`], with its mode, contact plane and ellipse
 //!   (section 7);
 //! - `status`: [`Status`] and its counters (section 8);
-//! - `roadmap`: [`RoadmapDelta`] (section 9);
+//! - `roadmap`: [`RoadmapDelta`] and [`RoadmapPage`] (section 9);
 //! - `path`: [`Path`] and [`WaypointSource`] (section 9).
 //!
 //! This file holds what spans the topics: [`Event`] and [`decode_event`],
@@ -31,7 +31,8 @@ pub use device::{seq_gap, Contact, DeviceState, MAX_SEQ_GAP};
 pub use feedback::{ContactPlane, Ellipse, Feedback, Mode};
 pub(crate) use path::validate_path;
 pub use path::{Path, WaypointSource};
-pub use roadmap::RoadmapDelta;
+pub(crate) use roadmap::validate_roadmap_page;
+pub use roadmap::{RoadmapDelta, RoadmapPage};
 pub(crate) use status::validate_status;
 pub use status::{
     Adaptive, Connections, Dropped, Link, PlannerState, Projection, SourceCounts, Sources, Status,

@@ -45,6 +45,13 @@ pub struct Status {
     pub elapsed_s: f64,
     /// The loaded scene's name, `None` before any `load_scene`.
     pub scene: Option<String>,
+    /// The roadmap generation: one more at every `load_scene` and every
+    /// `reset`, each of which starts the roadmap again from node 0, so a
+    /// viewer that sees it change discards what it drew. Also in
+    /// `get_scene` and the roadmap's deltas and pages. Absent from older
+    /// daemons' statuses (then 0).
+    #[serde(default)]
+    pub generation: u64,
     /// The roadmap reached the daemon's node cap (`hrrtcd --max-nodes`):
     /// planning is paused until a `reset` or a new scene. Absent from
     /// older daemons' statuses, which is false.

@@ -151,6 +151,7 @@ pub fn feedback_contact() -> Feedback {
         }),
         pose: Some(device_state_contact().pose),
         handle: Some(device_state_contact().handle),
+        received_t: Some(193.439),
     }
 }
 
@@ -166,8 +167,10 @@ pub fn feedback_guiding() -> Feedback {
         mode: Mode::Guiding,
         plane: None,
         ellipse: None,
-        pose: None,
-        handle: None,
+        // Every feedback the daemon sends echoes the state it answers.
+        pose: Some(Pose::new([0.1, 0.2, 0.18], QUARTER_TURN)),
+        handle: Some(Pose::new([0.112, 0.196, 0.187], QUARTER_TURN)),
+        received_t: Some(244.118),
     }
 }
 
@@ -218,6 +221,7 @@ pub fn status() -> Status {
         },
         elapsed_s: 181.07,
         scene: Some("wall_hole".into()),
+        generation: 3,
         roadmap_full: false,
         connections: Connections {
             accepted: 14,
@@ -257,7 +261,10 @@ pub fn status() -> Status {
 
 pub fn roadmap_delta() -> RoadmapDelta {
     RoadmapDelta {
+        seq: 41,
+        generation: 3,
         first_node: 1_870,
+        first_edge: 1_898,
         nodes: vec![
             Pose::new([-0.118, 0.142, 0.097], TURNED),
             Pose::new([-0.075, 0.05, 0.06], TURNED),
@@ -386,7 +393,7 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
             Box::new(request(
                 2,
                 Command::LoadScene {
-                    path: "scenes/wall_hole.toml".into(),
+                    path: "wall_hole".into(),
                 },
             )),
         ),
@@ -424,6 +431,23 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
         (
             "request_get_mesh",
             Box::new(request(13, Command::GetMesh { mesh: 0, chunk: 0 })),
+        ),
+        (
+            "request_get_roadmap",
+            Box::new(request(
+                14,
+                Command::GetRoadmap {
+                    first_node: 1_870,
+                    first_edge: 1_898,
+                },
+            )),
+        ),
+        (
+            "reply_get_roadmap",
+            Box::new(Reply::ok(
+                14,
+                Response::GetRoadmap(Box::new(roadmap_page())),
+            )),
         ),
         (
             "reply_get_scene",
@@ -470,6 +494,23 @@ pub fn canonical() -> Vec<(&'static str, Box<dyn Golden>)> {
     ]
 }
 
+/// The page of `get_roadmap` that holds what [`roadmap_delta`] carried: the
+/// totals are those of that delta, the 41st of generation 3.
+pub fn roadmap_page() -> RoadmapPage {
+    let d = roadmap_delta();
+    RoadmapPage {
+        generation: d.generation,
+        delta_seq: Some(d.seq),
+        nodes_total: d.first_node + d.nodes.len() as u64,
+        edges_total: d.first_edge + d.edges.len() as u64,
+        first_node: d.first_node,
+        first_edge: d.first_edge,
+        nodes: d.nodes,
+        sources: d.sources,
+        edges: d.edges,
+    }
+}
+
 /// `wall_hole` as `get_scene` sends it, with a mesh obstacle added: a wall
 /// of two boxes around the hole and a tetrahedron on the floor.
 pub fn scene_info() -> SceneInfo {
@@ -513,6 +554,7 @@ pub fn scene_info() -> SceneInfo {
                 },
             },
         ],
+        generation: 3,
     }
 }
 

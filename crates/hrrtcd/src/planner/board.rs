@@ -3,7 +3,8 @@
 //! solution. The values that are swapped whole (scene, parameters,
 //! solution) go through `watch` channels, so a reader gets an `Arc` of the
 //! current one, or notices cheaply that it changed; the state is one atomic
-//! and the counters one small lock, read by the status.
+//! and the counters one small lock, read by the status. The roadmap as its
+//! deltas carried it ([`Published`]) is here too, for `get_roadmap`.
 
 use std::sync::atomic::{AtomicU32, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
@@ -13,6 +14,7 @@ use hrrtc_core::Config;
 use hrrtc_proto::{Path, PlannerState, Status};
 use tokio::sync::watch;
 
+use super::published::Published;
 use crate::latest::lock;
 use crate::params::PlannerParams;
 use crate::scene::{SceneCtx, SceneSlot};
@@ -80,6 +82,7 @@ pub struct Board {
     params: watch::Sender<Arc<PlannerParams>>,
     progress: Arc<Progress>,
     solution: watch::Sender<Option<Arc<Solution>>>,
+    pub(super) published: Arc<Published>,
 }
 
 /// The other threads' end; each takes the parts it reads.
@@ -89,6 +92,7 @@ pub struct View {
     pub params: watch::Receiver<Arc<PlannerParams>>,
     pub progress: Arc<Progress>,
     pub solution: watch::Receiver<Option<Arc<Solution>>>,
+    pub published: Arc<Published>,
 }
 
 /// A board that starts with `scene` and `params`, idle, without a solution.
@@ -97,17 +101,20 @@ pub fn board(scene: Option<Arc<SceneCtx>>, params: PlannerParams) -> (Board, Vie
     let (params, params_rx) = watch::channel(Arc::new(params));
     let (solution, solution_rx) = watch::channel(None);
     let progress = Arc::new(Progress::default());
+    let published = Arc::new(Published::default());
     let view = View {
         scene: scene_rx,
         params: params_rx,
         progress: progress.clone(),
         solution: solution_rx,
+        published: published.clone(),
     };
     let board = Board {
         scene,
         params,
         progress,
         solution,
+        published,
     };
     (board, view)
 }

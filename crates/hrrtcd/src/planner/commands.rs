@@ -136,13 +136,10 @@ impl PlannerThread {
         self.board.set_solution(None);
         self.set_state(s, PlannerState::Idle);
         self.board.set_counters(Status::default());
-        // A new roadmap, with no nodes yet.
-        self.offer(Outgoing::Roadmap {
-            first_node: 0,
-            nodes: Vec::new(),
-            edges: Vec::new(),
-            sources: Vec::new(),
-        });
+        // A new roadmap, with no nodes yet: a new generation, and its first
+        // delta, empty.
+        self.board.published.begin_generation();
+        self.publish_delta(s, 0, 0, &[], &[], &[]);
     }
 
     pub(super) fn pause(&self, s: &mut State) {

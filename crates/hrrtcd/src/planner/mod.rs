@@ -5,12 +5,14 @@
 //! iterations; and about every status period it reports its counters and
 //! the roadmap's new nodes and edges ([`report`]). What it publishes for the
 //! other threads is on its [`board`]; [`commands`] are what the control
-//! thread asks of it, [`resume`] a run put back from a checkpoint and
-//! [`handover`] what it gives the checkpoint thread.
+//! thread asks of it, [`resume`] a run put back from a checkpoint,
+//! [`handover`] what it gives the checkpoint thread and [`published`] the
+//! roadmap as its deltas carried it, for `get_roadmap`.
 
 mod board;
 mod commands;
 mod handover;
+mod published;
 mod report;
 mod resume;
 
@@ -119,6 +121,8 @@ struct State {
     runs: u64,
     /// A reset the checkpoint thread has not yet been told of.
     clear_pending: bool,
+    /// The next roadmap delta's `seq`.
+    delta_seq: u64,
 }
 
 impl PlannerThread {
@@ -134,6 +138,7 @@ impl PlannerThread {
             rate_mark: (Instant::now(), 0),
             runs: 0,
             clear_pending: false,
+            delta_seq: 0,
         };
         if let Some(resumed) = beginning.resumed {
             self.resume(&mut s, resumed);

@@ -10,10 +10,13 @@ use hrrtc_core::planner::Planner as _;
 use std::time::Instant;
 
 use hrrtc_core::contact::SourceCounters;
+use hrrtc_core::roadmap::NodeSource;
+use hrrtc_core::Config;
 use hrrtc_link::convert::waypoint_source;
 use hrrtc_proto::validate::{MAX_DELTA_EDGES, MAX_DELTA_NODES};
 use hrrtc_proto::{Adaptive, Projection, SourceCounts, Sources, Status};
 
+use super::published::Piece;
 use super::{PlannerThread, State};
 use crate::outgoing::Outgoing;
 
@@ -80,34 +83,69 @@ impl PlannerThread {
 
     /// Offers the next delta; whether one went out.
     fn send_delta(&self, s: &mut State) -> bool {
-        let Some(run) = &mut s.run else { return false };
+        let Some(run) = &s.run else { return false };
         let roadmap = &run.planner.base().roadmap;
         let (nodes, edges) = (roadmap.nodes(), roadmap.edges());
-        let (nodes_end, edges_end) = delta_ends(nodes.len(), edges, run.nodes_sent, run.edges_sent);
-        if run.nodes_sent == nodes_end && run.edges_sent == edges_end {
+        let (from_node, from_edge) = (run.nodes_sent, run.edges_sent);
+        let (nodes_end, edges_end) = delta_ends(nodes.len(), edges, from_node, from_edge);
+        if from_node == nodes_end && from_edge == edges_end {
             return false;
         }
-        let delta = Outgoing::Roadmap {
-            first_node: run.nodes_sent as u64,
-            nodes: nodes[run.nodes_sent..nodes_end]
-                .iter()
-                .map(|n| n.config)
-                .collect(),
-            sources: nodes[run.nodes_sent..nodes_end]
-                .iter()
-                .map(|n| waypoint_source(n.source))
-                .collect(),
-            edges: edges[run.edges_sent..edges_end]
-                .iter()
-                .map(|&(a, b)| [a as u64, b as u64])
-                .collect(),
-        };
-        let sent = self.offer(delta);
-        if sent {
+        let configs: Vec<_> = nodes[from_node..nodes_end]
+            .iter()
+            .map(|n| n.config)
+            .collect();
+        let sources: Vec<_> = nodes[from_node..nodes_end]
+            .iter()
+            .map(|n| n.source)
+            .collect();
+        let edges: Vec<_> = edges[from_edge..edges_end]
+            .iter()
+            .map(|&(a, b)| [a as u64, b as u64])
+            .collect();
+        let sent = self.publish_delta(s, from_node, from_edge, &configs, &sources, &edges);
+        if let (true, Some(run)) = (sent, &mut s.run) {
             run.nodes_sent = nodes_end;
             run.edges_sent = edges_end;
         }
         sent
+    }
+
+    /// Offers one delta to the publisher with the next `seq`, and records
+    /// it for `get_roadmap` once the publisher has taken it; whether it did.
+    pub(super) fn publish_delta(
+        &self,
+        s: &mut State,
+        first_node: usize,
+        first_edge: usize,
+        nodes: &[Config],
+        sources: &[NodeSource],
+        edges: &[[u64; 2]],
+    ) -> bool {
+        let published = &self.board.published;
+        let seq = s.delta_seq;
+        let delta = Outgoing::Roadmap {
+            seq,
+            generation: published.generation(),
+            first_node: first_node as u64,
+            first_edge: first_edge as u64,
+            nodes: nodes.to_vec(),
+            sources: sources.iter().map(|&n| waypoint_source(n)).collect(),
+            edges: edges.to_vec(),
+        };
+        if !self.offer(delta) {
+            return false;
+        }
+        s.delta_seq += 1;
+        published.append(Piece {
+            seq,
+            first_node,
+            first_edge,
+            nodes,
+            sources,
+            edges,
+        });
+        true
     }
 }
 

@@ -82,6 +82,19 @@ def hud(driver, name):
     return driver.find_element("id", f"hud-{name}").text
 
 
+# Loses one roadmap delta in three between the page's WebSocket and the
+# page, counted in window.hrrtc.lost.
+LOSE_DELTAS = """
+const c = window.hrrtc.connection, deliver = c.onMessage;
+window.hrrtc.lost = 0;
+let k = 0;
+c.onMessage = (topic, msg) => {
+  if (topic === 'roadmap' && k++ % 3 === 2) { window.hrrtc.lost++; return; }
+  deliver(topic, msg);
+};
+"""
+
+
 def open_page(driver, url):
     # One frame a second: SwiftShader draws in software, on the cores the
     # planner and the page's own messages need.
@@ -110,11 +123,19 @@ def watch(url, control, screenshot):
         out["obstacle_fill"] = inside
         out["corner_fill"] = float((np.abs(corner - BACKGROUND).sum(axis=2) > 30).mean())
 
+
         # While the planner runs, the HUD's node count follows the daemon's.
         # The deadlines are for a loaded machine, where a software-rendered
         # frame at ?fps=1 can take seconds: they bound a hang, not a speed.
+        # While the planner runs, one roadmap delta in three is lost before
+        # the page sees it, as when the gateway's mailbox for a slow tab
+        # overflows (a software-rendered tab on a loaded machine). Throttling
+        # the page's network does not do it here: Chromium and the loopback
+        # socket buffer some 10 MB, as much as the whole demo's roadmap. The
+        # page must notice the gaps and catch up from get_roadmap pages.
+        d.execute_script(LOSE_DELTAS)
         samples = []
-        for _ in range(15):
+        for look in range(15):
             before = daemon.status()
             if before["solved"]:
                 break
@@ -131,10 +152,15 @@ def watch(url, control, screenshot):
             lambda: f"HUD {hud(d, 'nodes')}, daemon {final['nodes']}"))
         out["hud_state"] = hud(d, "state")
         wait("the path", lambda: d.execute_script("return window.hrrtc.path"), 10)
-        # Every delta drawn, then the roadmap's lines with and without.
-        wait("the roadmap", lambda: d.execute_script(
-            "const r = window.hrrtc.roadmap.received; return r.nodes >= arguments[0] && r.edges >= arguments[1]",
-            final["nodes"], final["edges"]), 30)
+        # Every node and edge of the daemon's roadmap held, the missed ones
+        # from get_roadmap pages; then the lines with and without.
+        held = ("const r = window.hrrtc.roadmap.held; "
+                "return r.nodes === arguments[0] && r.edges === arguments[1]")
+        wait("the roadmap", lambda: d.execute_script(held, final["nodes"], final["edges"]), 60,
+             lambda: f'page {d.execute_script("return [window.hrrtc.roadmap.held, window.hrrtc.errors]")}, '
+                     f'daemon {final["nodes"]} nodes, {final["edges"]} edges')
+        out["deltas"] = d.execute_script("return window.hrrtc.deltas")
+        out["lost"] = d.execute_script("return window.hrrtc.lost")
         out["final_edges"] = final["edges"]
         out["edges_drawn"] = d.execute_script("return window.hrrtc.roadmap.edges")
         after_frames(d)
@@ -148,6 +174,14 @@ def watch(url, control, screenshot):
         if screenshot:
             d.save_screenshot(screenshot)
         out["errors"] = console_errors(d) + d.execute_script("return window.hrrtc.errors")
+
+        # A page opened after the solve gets the whole roadmap from pages.
+        open_page(d, url)
+        wait("the late page's roadmap", lambda: d.execute_script(held, final["nodes"], final["edges"]), 60,
+             lambda: f'page {d.execute_script("return [window.hrrtc.roadmap.held, window.hrrtc.errors]")}, '
+                     f'daemon {final["nodes"]} nodes, {final["edges"]} edges')
+        out["late_edges_drawn"] = d.execute_script("return window.hrrtc.roadmap.edges")
+        out["errors"] += console_errors(d) + d.execute_script("return window.hrrtc.errors")
     finally:
         d.quit()
     print(json.dumps(out))

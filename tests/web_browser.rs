@@ -125,8 +125,15 @@ fn the_demo_view_draws_the_scene_and_the_roadmap_and_follows_the_daemon() {
     }
     assert_eq!(found["hud_final"], found["final_nodes"]);
     assert_eq!(found["hud_state"], "solved");
-    // One line per edge of the daemon's roadmap.
+    // The page lost deltas (their `seq` shows it), noticed, and caught up:
+    // one line per edge of the daemon's roadmap, as in a page opened after
+    // the solve.
+    assert!(found["lost"].as_u64().unwrap() > 10, "{found}");
+    let deltas = &found["deltas"];
+    let span = deltas["last"].as_u64().unwrap() + 1 - deltas["first"].as_u64().unwrap();
+    assert!(deltas["received"].as_u64().unwrap() < span, "{found}");
     assert_eq!(found["edges_drawn"], found["final_edges"], "{found}");
+    assert_eq!(found["late_edges_drawn"], found["final_edges"], "{found}");
     assert!(found["roadmap_pixels"].as_f64().unwrap() > 0.01, "{found}");
 }
 

@@ -37,11 +37,65 @@ async function loadScene() {
   loading = null;
 }
 
+/// A delta or a page: a new generation clears the path with the roadmap.
+function takeRoadmap(piece) {
+  const before = roadmap.generation;
+  const joined = roadmap.take(piece);
+  if (roadmap.generation !== before) view.clearPath();
+  hud.set('drawn', roadmap.edges);
+  return joined;
+}
+
+// Catching up by `get_roadmap` pages (PROTOCOL.md section 9), from where the
+// view stands until it holds all the deltas have carried. Deltas that join
+// on meanwhile are taken too; the pages skip what they gave.
+let catching = null;
+let lastCatchUp = -Infinity;
+async function catchUp() {
+  lastCatchUp = performance.now();
+  try {
+    for (;;) {
+      const p = await connection.request('get_roadmap', { first_node: roadmap.held.nodes, first_edge: roadmap.held.edges });
+      if (p.generation !== roadmap.generation) {
+        // A reset or a new scene came in between: from 0 in the new one.
+        roadmap.clear(p.generation);
+        view.clearPath();
+        continue;
+      }
+      takeRoadmap(p);
+      if (p.nodes.length === 0 && p.edges.length === 0) break;
+    }
+  } catch (e) {
+    if (e.code !== 'invalid_param') page.errors.push(String(e));
+  }
+  catching = null;
+}
+
+// The deltas this page got, and the span of their `seq`: what it missed.
+page.deltas = { received: 0, first: null, last: null };
+
+function onRoadmap(delta) {
+  const d = page.deltas;
+  d.received++;
+  if (d.first === null) d.first = delta.seq;
+  d.last = delta.seq;
+  if (!takeRoadmap(delta) && !catching) catching = catchUp();
+}
+
+/// Once the roadmap stops growing (solved, paused), the status says how
+/// much it has: a view that lost the last deltas asks for the rest.
+function checkRoadmap(status) {
+  const still = status.state !== 'running';
+  const short = roadmap.held.nodes < status.nodes || roadmap.held.edges < status.edges;
+  if (still && short && !catching && performance.now() - lastCatchUp > 1000) catching = catchUp();
+}
+
 function onMessage(topic, msg) {
   switch (topic) {
     case 'status':
       page.status = msg;
       hud.status(msg);
+      checkRoadmap(msg);
       // A scene that would not load is asked for again every 5 s at most.
       if (msg.scene && (!view.info || view.info.name !== msg.scene) && !loading && performance.now() - lastTry > 5000) {
         loading = loadScene();
@@ -53,9 +107,7 @@ function onMessage(topic, msg) {
       view.showFeedback(msg);
       break;
     case 'roadmap':
-      if (msg.first_node === 0) view.clearPath();
-      roadmap.onDelta(msg);
-      hud.set('drawn', roadmap.edges);
+      onRoadmap(msg);
       break;
     case 'path':
       page.path = msg;
@@ -73,6 +125,7 @@ const connection = new Connection(url, onMessage, async (up) => {
   // A page that joins late asks for what it missed.
   loading = loadScene();
   await loading;
+  if (!catching) catching = catchUp();
   connection.request('get_path').then((p) => { page.path = p; view.showPath(p); }).catch(() => {});
 });
 page.connection = connection;

@@ -9,7 +9,7 @@
 const utf8 = new TextEncoder();
 
 /// The protocol's u16 and u64 fields; a number anywhere else is a real.
-const INTEGER_KEYS = new Set(['v', 'seq', 'id', 'first', 'mesh', 'chunk', 'device_seq', 'first_node']);
+const INTEGER_KEYS = new Set(['v', 'seq', 'id', 'first', 'mesh', 'chunk', 'device_seq', 'first_node', 'first_edge', 'generation']);
 const fromUtf8 = new TextDecoder('utf-8', { fatal: true });
 
 class Writer {

@@ -1,9 +1,11 @@
-// The roadmap as it grows, from the daemon's roadmap deltas: each edge a
-// line segment between its nodes' positions, coloured by where its newer
-// node came from (random, operator, contact). A delta with first_node 0
-// starts a new roadmap. Edges to nodes this page never received (it joined
-// late, or a slow tab lost deltas) are left out, as PROTOCOL.md section 9
-// says.
+// The roadmap as it grows, from the daemon's roadmap deltas and, when the
+// page missed some, from `get_roadmap` pages (PROTOCOL.md section 9): each
+// edge a line segment between its nodes' positions, coloured by where its
+// newer node came from (random, operator, contact). The view holds nodes
+// [0, n) and edges [0, e) as the daemon numbers them; a delta or page
+// gives it what lies past those, and one that starts beyond them tells the
+// caller to catch up by pages. A new generation (a reset, a new scene)
+// starts a new roadmap.
 
 import * as THREE from 'three';
 
@@ -36,38 +38,61 @@ export class RoadmapView {
     this.clear();
   }
 
-  clear() {
-    // Node number -> [x, y, z, source]; a Map, since deltas may skip.
-    this.nodes = new Map();
+  clear(generation = this.generation || 0) {
+    this.generation = generation;
+    // The nodes [0, held.nodes): positions flat (x, y, z each), sources.
+    this.xyz = [];
+    this.sources = [];
+    // Lines drawn, and the nodes and edges held (past MAX_EDGES, held and
+    // counted but not drawn).
     this.edges = 0;
-    this.received = { nodes: 0, edges: 0 };
+    this.held = { nodes: 0, edges: 0 };
+    this.gaps = 0;
     this.bySource = {};
     this.dirtyFrom = null;
     this.lines.geometry.setDrawRange(0, 0);
   }
 
-  onDelta(d) {
-    if (d.first_node === 0) this.clear();
-    d.nodes.forEach((n, i) => {
+  /// Takes from a delta or a page what lies past what the view holds;
+  /// false when it starts beyond that (deltas were missed), and then takes
+  /// nothing. A piece of another generation first clears the view.
+  take(d) {
+    const generation = d.generation === undefined ? this.generation : d.generation;
+    // An older daemon's delta has no generation: node 0 begins a roadmap.
+    if (generation !== this.generation || (d.generation === undefined && d.first_node === 0)) {
+      this.clear(generation);
+    }
+    const firstEdge = d.first_edge === undefined ? this.held.edges : d.first_edge;
+    if (d.first_node > this.held.nodes || firstEdge > this.held.edges) {
+      this.gaps++;
+      return false;
+    }
+    for (let i = this.held.nodes - d.first_node; i < d.nodes.length; i++) {
+      const n = d.nodes[i];
       const source = d.sources ? d.sources[i] : null;
-      // Beyond what can be drawn, nodes are counted, not kept.
-      if (this.nodes.size >= MAX_EDGES + 1) return;
-      this.nodes.set(d.first_node + i, [n.position[0], n.position[1], n.position[2], source]);
+      this.xyz.push(n.position[0], n.position[1], n.position[2]);
+      this.sources.push(source);
       this.bySource[source || 'unknown'] = (this.bySource[source || 'unknown'] || 0) + 1;
-    });
-    this.received.nodes += d.nodes.length;
-    this.received.edges += d.edges.length;
-    for (const [a, b] of d.edges) {
-      const [p, q] = [this.nodes.get(a), this.nodes.get(b)];
-      if (!p || !q || this.edges >= MAX_EDGES) continue;
-      const color = SOURCE_COLORS[(a > b ? p : q)[3]] || UNKNOWN;
-      const at = 6 * this.edges;
-      if (this.dirtyFrom === null) this.dirtyFrom = this.edges;
-      this.positions.set([p[0], p[1], p[2], q[0], q[1], q[2]], at);
-      this.colors.set([...color, ...color], at);
-      this.edges++;
+    }
+    this.held.nodes = this.sources.length;
+    for (let j = this.held.edges - firstEdge; j < d.edges.length; j++) {
+      this.draw(d.edges[j]);
+      this.held.edges++;
     }
     this.lines.geometry.setDrawRange(0, 2 * this.edges);
+    return true;
+  }
+
+  /// One edge's line, between two nodes the view holds.
+  draw([a, b]) {
+    if (a >= this.held.nodes || b >= this.held.nodes || this.edges >= MAX_EDGES) return;
+    const color = SOURCE_COLORS[this.sources[Math.max(a, b)]] || UNKNOWN;
+    const at = 6 * this.edges;
+    if (this.dirtyFrom === null) this.dirtyFrom = this.edges;
+    this.positions.set(this.xyz.slice(3 * a, 3 * a + 3), at);
+    this.positions.set(this.xyz.slice(3 * b, 3 * b + 3), at + 3);
+    this.colors.set([...color, ...color], at);
+    this.edges++;
   }
 
   /// Uploads only the edges added since the last frame.

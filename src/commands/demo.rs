@@ -1,6 +1,7 @@
 //! `hrrtc demo`: the paper's two-computer setup on one machine. The planner
 //! daemon (`hrrtcd`, embedded) and the virtual haptic arm with a simulated
-//! operator following the scene's route talk over loopback TCP exactly as
+//! operator (the route-following oracle, or with `--operator person` the
+//! simulated person of the project's results) talk over loopback TCP exactly as
 //! they would between two computers: device states one way, feedback the
 //! other, control requests on the third socket. The command shows the
 //! planner's progress on one line, stops when start and goal are connected,
@@ -17,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use hrrtc_arm::net::{self, NetArm, NetConfig, NetReport};
-use hrrtc_arm::operator::{BackAndForth, RouteParams};
+use hrrtc_arm::operator::{BackAndForth, Operator, PersonOperator, PersonParams, RouteParams};
 use hrrtc_arm::servo::ServoConfig;
 use hrrtc_arm::{ArmParams, ArmWorld, VirtualArm};
 use hrrtc_core::contact::Alpha;
@@ -62,6 +63,19 @@ pub struct Args {
     /// With --view: how long the view stays up after the end (s).
     #[arg(long, default_value_t = 30.0)]
     hold: f64,
+    /// Who holds the handle: the oracle, who walks the scene's verified
+    /// route back and forth with tremor and lag (the default: the demo
+    /// solves every time), or the simulated person of docs/RESULTS.md, who
+    /// sees the scene from one viewpoint and can jam in a passage.
+    #[arg(long, value_enum, default_value = "oracle")]
+    operator: DemoOperator,
+}
+
+/// The simulated operators the demo can hand the arm to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum DemoOperator {
+    Oracle,
+    Person,
 }
 
 /// How often the progress line is redrawn, and how often a line is printed
@@ -77,22 +91,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene =
         Scene::load(&args.scene).with_context(|| format!("loading {}", args.scene.display()))?;
     eprintln!(
-        "hrrtc demo: {} ({}), seed {}, α {}",
+        "hrrtc demo: {} ({}), seed {}, α {}, operator {:?}",
         scene.name,
         args.scene.display(),
         args.seed,
-        args.alpha
+        args.alpha,
+        args.operator
     );
     // The arm's distance field first, so that its build does not take CPU
     // from the planner.
-    let (arm, operator) = arm_and_operator(&scene, args.seed)?;
+    let (arm, operator) = arm_and_operator(&scene, args.operator, args.seed)?;
     let daemon = start_daemon(&args)?;
     let endpoints = daemon.endpoints().clone();
     let client = format!("hrrtc demo {}", env!("CARGO_PKG_VERSION"));
     net::hello(&endpoints.control, &client, CONTROL_TIMEOUT).context("hello to the daemon")?;
     let link = NetArm::spawn(
         arm,
-        Box::new(operator),
+        operator,
         ServoConfig::default(),
         NetConfig {
             rate_hz: args.rate,
@@ -143,9 +158,14 @@ fn check(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The virtual arm at the scene's start, and the operator who goes back and
-/// forth along the scene's route (start to goal when it has none).
-fn arm_and_operator(scene: &Scene, seed: u64) -> anyhow::Result<(VirtualArm, BackAndForth)> {
+/// The virtual arm at the scene's start, and the operator who takes the part
+/// along the scene's route (start to goal when it has none): the oracle
+/// again and again, the person once.
+fn arm_and_operator(
+    scene: &Scene,
+    who: DemoOperator,
+    seed: u64,
+) -> anyhow::Result<(VirtualArm, Box<dyn Operator>)> {
     let built = Instant::now();
     let world = Arc::new(ArmWorld::build(scene).context("building the arm's distance field")?);
     let params = ArmParams::for_scene(scene);
@@ -155,7 +175,15 @@ fn arm_and_operator(scene: &Scene, seed: u64) -> anyhow::Result<(VirtualArm, Bac
     } else {
         scene.route.clone()
     };
-    let operator = BackAndForth::new(route, scene.space.radius, RouteParams::default(), seed);
+    let operator: Box<dyn Operator> = match who {
+        DemoOperator::Oracle => Box::new(BackAndForth::new(
+            route,
+            scene.space.radius,
+            RouteParams::default(),
+            seed,
+        )),
+        DemoOperator::Person => Box::new(PersonOperator::new(route, PersonParams::default(), seed)),
+    };
     eprintln!(
         "arm ready in {:.1} s (workspace scale {:.2})",
         built.elapsed().as_secs_f64(),

@@ -12,7 +12,10 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, ValueEnum};
 use hrrtc_arm::bench::{bench_loop, bench_scene};
 use hrrtc_arm::net::{self, NetArm, NetConfig};
-use hrrtc_arm::operator::{Operator, ReplayOperator, RouteOperator, RouteParams, StillOperator};
+use hrrtc_arm::operator::{
+    Operator, PersonOperator, PersonParams, ReplayOperator, RouteOperator, RouteParams,
+    StillOperator,
+};
 use hrrtc_arm::record::Trajectory;
 use hrrtc_arm::servo::{ChannelSink, ServoConfig, ServoLoop};
 use hrrtc_arm::{ArmParams, ArmWorld, DeviceState, VirtualArm};
@@ -22,8 +25,15 @@ use tracing::info;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum OperatorKind {
+    /// The oracle: follows the scene's verified route with tremor and lag.
+    #[value(alias = "oracle")]
     Route,
+    /// The simulated person of docs/RESULTS.md (`PersonParams` as
+    /// published there), taking the part along the route once.
+    Person,
+    /// Holds the handle still.
     Still,
+    /// Plays back a recorded trajectory (--replay FILE).
     Replay,
 }
 
@@ -323,6 +333,15 @@ fn operator(args: &Args, scene: &Scene) -> Result<Setup> {
                 scene.start,
                 scene.start,
             )
+        }
+        OperatorKind::Person => {
+            let route = if scene.route.is_empty() {
+                vec![scene.start, scene.goal]
+            } else {
+                scene.route.clone()
+            };
+            let person = PersonOperator::new(route, PersonParams::default(), args.seed);
+            (Box::new(person), scene.start, scene.start)
         }
         OperatorKind::Still => (Box::new(StillOperator::default()), scene.start, scene.start),
         OperatorKind::Replay => {

@@ -15,7 +15,7 @@ pub type Quat = [f64; 4];
 /// The pose of a rigid body: where its frame's origin is and how it is turned,
 /// both in the scene frame. On the wire: `{position: [x, y, z], orientation:
 /// [x, y, z, w]}`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Pose {
     /// The origin of the body's frame (m).
     pub position: Vec3,

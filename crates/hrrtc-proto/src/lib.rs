@@ -20,6 +20,8 @@
 //!   version checks, and the errors that the daemon counts.
 //! - [`validate`]: what makes a decoded message acceptable (finite numbers,
 //!   unit quaternions, sane magnitudes), and the limits it enforces.
+//! - [`schema`]: the JSON Schema of every message, `proto/schema.json`,
+//!   derived from these types.
 //!
 //! Every message is a MessagePack map with string keys that starts with the
 //! protocol version `v`; [`encode`] writes it and [`decode`] checks it, so the
@@ -30,6 +32,7 @@ pub mod codec;
 pub mod control;
 pub mod geometry;
 pub mod scene;
+pub mod schema;
 pub mod stream;
 pub mod topic;
 pub mod unity;

@@ -19,7 +19,7 @@ pub const MESH_CHUNK_TRIANGLES: usize = 1024;
 
 /// The result of `get_scene`: the scene's fixed facts and one page of its
 /// obstacles.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SceneInfo {
     pub name: String,
     pub description: String,
@@ -47,14 +47,14 @@ pub struct SceneInfo {
 }
 
 /// An axis-aligned box in the scene frame (m).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Bounds {
     pub min: Vec3,
     pub max: Vec3,
 }
 
 /// A static obstacle: its shape, placed at `pose`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SceneObstacle {
     pub name: String,
     /// The shape's frame in the scene frame.
@@ -64,7 +64,7 @@ pub struct SceneObstacle {
 
 /// A box centred on its frame's origin, or a triangle mesh fetched with
 /// `get_mesh`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Shape {
     /// `size`: the edge lengths along the frame's x, y and z (m).
@@ -81,7 +81,7 @@ pub enum Shape {
 /// The result of `get_mesh`: triangles of one mesh, in the frame of the
 /// shape that names it. A chunk stands alone: `indices` number its own
 /// `positions`, so a front end may draw each chunk as one mesh.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MeshChunk {
     pub mesh: u64,
     pub chunk: u64,

@@ -8,14 +8,14 @@ use serde::{Deserialize, Serialize};
 use crate::codec::DecodeError;
 
 /// A structured error: a code to act on and a message for a person.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ReplyError {
     pub code: ErrorCode,
     pub message: String,
 }
 
 /// What went wrong with a request.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorCode {
     /// Not a request: undecodable, oversized, no `id` or `cmd`, an argument

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::validate::{self as check, Invalid};
 
 /// The result of `hello`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct HelloInfo {
     /// The protocol version the daemon speaks, [`crate::PROTOCOL_VERSION`].
     pub protocol: u16,

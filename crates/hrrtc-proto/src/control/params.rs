@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::validate::{self as check, invalid, Invalid, Problem};
 
 /// Planner parameters for `set_params`; an absent (or nil) one is unchanged.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Params {
     /// The share of random samples outside contact, in [0, 1] (paper: α).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -78,7 +78,7 @@ impl Params {
 /// Every planner parameter's value, the result of `get_params`: the ones
 /// `set_params` changes, then the fixed ones a client may want to show or
 /// reproduce.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ParamValues {
     pub alpha: f64,
     pub ellipse_gain: f64,
@@ -110,7 +110,7 @@ pub struct ParamValues {
 }
 
 /// Which plane contact samples are drawn on during a contact episode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactRule {
     FollowSurfaces,
@@ -140,7 +140,7 @@ pub(super) fn validate_param_values(p: &ParamValues) -> Result<(), Invalid> {
 }
 
 /// The contact shooter: how configurations are drawn while in contact.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Shooter {
     /// H-RRT-C: inside the ellipse shaped by the operator's force, its angle
@@ -188,9 +188,8 @@ mod tests {
             .keys()
             .map(String::as_str)
             .collect();
-        let mut fields = Params::FIELDS.to_vec();
-        fields.sort_unstable();
-        assert_eq!(keys, fields);
+        // In the order the request carries them.
+        assert_eq!(keys, Params::FIELDS.to_vec());
         assert_eq!(
             serde_json::to_value(Params::default()).unwrap(),
             serde_json::json!({})

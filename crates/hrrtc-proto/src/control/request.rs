@@ -12,7 +12,7 @@ use crate::validate::{self as check, invalid, Invalid, Problem};
 
 /// A request: the client's `id`, echoed in the reply, and the command.
 /// On the wire: `{v, id, cmd, ...arguments}`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Request {
     /// Chosen by the client, echoed in the reply; any u64.
     pub id: u64,
@@ -21,7 +21,7 @@ pub struct Request {
 }
 
 /// A command, named on the wire by `cmd`, with its arguments beside it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "cmd", rename_all = "snake_case")]
 pub enum Command {
     /// Checks the protocol version and learns the daemon's name and scene.

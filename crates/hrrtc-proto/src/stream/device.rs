@@ -16,7 +16,7 @@ use crate::SCENE_FRAME;
 /// device may also report are informative: the daemon finds the contact
 /// from its own geometry of the scene (the one its roadmap is valid in) and
 /// takes `Δp` from consecutive poses.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DeviceState {
     /// The frame of every pose and vector here; [`SCENE_FRAME`].
     pub frame_id: String,
@@ -65,7 +65,7 @@ impl DeviceState {
 }
 
 /// A contact of the part with an obstacle.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Contact {
     /// The contact point on the obstacle's surface (m).
     pub point: Vec3,

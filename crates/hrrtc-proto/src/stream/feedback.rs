@@ -12,7 +12,7 @@ use crate::validate::{self as check, invalid, Invalid, Problem};
 
 /// The daemon's answer to one device state: the force and torque for the
 /// device to add to what the operator feels, and what the planner is doing.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Feedback {
     /// One more than in the previous feedback.
     pub seq: u64,
@@ -51,7 +51,9 @@ pub struct Feedback {
 }
 
 /// The planner's mode as the operator should see it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// No scene, or planning not started.
@@ -75,7 +77,7 @@ pub enum Mode {
 /// The plane the planner samples contact configurations on: through the
 /// contact point, with the normal of the surface first touched (paper,
 /// section III) and the plane's reference tangent `t_c`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ContactPlane {
     /// The part's current contact point, on the plane (m).
     pub point: Vec3,
@@ -89,7 +91,7 @@ pub struct ContactPlane {
 /// The region where the H-RRT-C planner samples contact configurations: an
 /// ellipse on the contact plane, centred at the contact point (paper,
 /// section II.C, Algorithm 1 and equations 1–3).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Ellipse {
     /// The contact point (m).
     pub center: Vec3,

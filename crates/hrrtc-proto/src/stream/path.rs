@@ -10,7 +10,7 @@ use crate::topic::Topic;
 use crate::validate::{self as check, invalid, Invalid, Problem};
 
 /// A solution path, published on `path` when found and returned by `get_path`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Path {
     /// The configurations from start to goal, joined by straight
     /// translations and shortest-arc rotations.
@@ -30,7 +30,7 @@ pub struct Path {
 /// planner's three sources (a random sample, the operator's device
 /// configuration, a contact configuration), or a point the shortcutting
 /// made.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum WaypointSource {
     Start,

@@ -20,7 +20,7 @@ use crate::validate::{self as check, invalid, Invalid, Problem};
 /// Nodes are numbered in the order the daemon added them, from 0; a delta
 /// with `first_node` 0 begins a new roadmap (after `reset` or `load_scene`),
 /// and whatever was drawn before is to be discarded.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RoadmapDelta {
     /// One more than the previous delta's (the first delta the daemon
     /// sends is 0). Absent from older daemons' deltas.
@@ -90,7 +90,7 @@ plain_message!(RoadmapDelta, "roadmap delta", validate_roadmap_delta);
 /// or edges it holds) asks for pages from where it stands until it holds
 /// `nodes_total` nodes and `edges_total` edges, then follows the deltas
 /// after `delta_seq` (PROTOCOL.md section 9).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RoadmapPage {
     /// The roadmap generation the page belongs to; a page of another
     /// generation than the client's roadmap means a `reset` or

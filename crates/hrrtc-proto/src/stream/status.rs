@@ -12,7 +12,7 @@ use crate::validate::{self as check, Invalid};
 
 /// The planner's progress, published at [`crate::STATUS_RATE_HZ`] and
 /// returned by `get_status`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Status {
     /// When the status was taken (s, the daemon's monotonic clock).
     pub t: f64,
@@ -82,7 +82,7 @@ pub struct Status {
 /// now (PROTOCOL.md section 8): the ellipse and the orientation spread are
 /// the paper's times `spread_scale`, and `alpha` is the share of machine
 /// samples it draws with (the set α, or more while the operator is stuck).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct Adaptive {
     /// In (0, 1]: 1 is the paper's spread.
@@ -106,7 +106,7 @@ impl Default for Adaptive {
 /// How far the accepted projections of device configurations onto the
 /// free space moved the part: mean and largest, of the reference point
 /// (millimetres) and of the orientation (degrees).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct Projection {
     pub mean_mm: f64,
@@ -117,7 +117,9 @@ pub struct Projection {
 
 /// What the daemon's web gateway let in, refused and dropped since the
 /// daemon started (PROTOCOL.md section 15).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(default)]
 pub struct Web {
     /// WebSocket clients connected now.
@@ -142,7 +144,9 @@ pub struct Web {
 
 /// What the guard in front of the daemon's sockets let in and refused,
 /// summed over the sockets.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(default)]
 pub struct Connections {
     /// Connections let in.
@@ -185,7 +189,9 @@ impl Connections {
 }
 
 /// The planner's state.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PlannerState {
     /// No scene, or a scene loaded and not started (or reset).
@@ -198,7 +204,9 @@ pub enum PlannerState {
 }
 
 /// The state of the device link.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Link {
     /// No valid device state ever received.
@@ -211,7 +219,9 @@ pub enum Link {
 }
 
 /// Samples drawn per source of configurations (paper, algorithm 2).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 pub struct Sources {
     /// The random shooter (`a ≤ α`).
     pub random: SourceCounts,
@@ -230,7 +240,9 @@ pub struct Sources {
 }
 
 /// What became of one source's samples.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 pub struct SourceCounts {
     /// Samples drawn.
     pub drawn: u64,
@@ -242,7 +254,9 @@ pub struct SourceCounts {
 
 /// Inbound stream messages the daemon refused, one counter per
 /// [`DecodeError`] variant, and the device states lost in transit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 pub struct Dropped {
     pub undecodable: u64,
     pub unknown_topic: u64,

@@ -2,7 +2,12 @@
 //! way such an author would meet it: contact is the daemon's (the device's
 //! `contact` field is informative), I-RRT-C shows its plane and no ellipse,
 //! a device pose outside the bounds never becomes a node, a refused state is
-//! not counted as missing, and `get_params` says what is in force.
+//! not counted as missing, and `get_params` says what is in force. And what
+//! it answers of an integrator's questions (issue 26): `set_params` is all
+//! or nothing and survives `load_scene`; with `shooter: none` touching a
+//! wall is not contact; after the solution `guiding` wins over contact; a
+//! state of another version moves the sequence on; a path's `length` is the
+//! documented metric with the part's radius from `get_scene`.
 
 mod common;
 
@@ -224,5 +229,172 @@ fn get_params_says_what_is_in_force() {
     );
     let v = values(&mut control);
     assert_eq!((v.alpha, v.shooter), (0.25, Shooter::None));
+    daemon.stop();
+}
+
+// What PROTOCOL.md answers of the questions an integrator asked (issue 26).
+
+fn param_values(control: &mut Control) -> hrrtc_proto::ParamValues {
+    match control.ok(Command::GetParams) {
+        Response::GetParams(p) => p,
+        other => panic!("get_params answered {other:?}"),
+    }
+}
+
+#[test]
+fn set_params_is_all_or_nothing_and_survives_a_scene_load() {
+    let daemon = common::start(Some("wall_hole"), false);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let alpha = param_values(&mut control).alpha;
+    // A valid α beside a gain out of range (written by hand: the encoder
+    // refuses it): refused whole.
+    let request = serde_json::json!({
+        "v": hrrtc_proto::PROTOCOL_VERSION, "id": 77, "cmd": "set_params",
+        "alpha": 0.3, "ellipse_gain": 0.0,
+    });
+    let refused = control
+        .raw(&[&rmp_serde::to_vec_named(&request).unwrap()])
+        .expect("a reply");
+    assert_eq!(
+        refused.outcome.unwrap_err().code,
+        hrrtc_proto::ErrorCode::InvalidParam
+    );
+    assert_eq!(param_values(&mut control).alpha, alpha);
+    set(
+        &mut control,
+        Params {
+            alpha: Some(0.3),
+            seed: Some(9),
+            ..Params::default()
+        },
+    );
+    control.ok(Command::LoadScene {
+        path: "wall_hole".into(),
+    });
+    let after = param_values(&mut control);
+    assert_eq!((after.alpha, after.seed), (0.3, 9));
+    daemon.stop();
+}
+
+#[test]
+fn with_shooter_none_touching_a_wall_is_not_contact_and_has_no_plane() {
+    let daemon = common::start(Some("wall_hole"), true);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let watch = common::watcher(&ctx, &e.publish, &["feedback"]);
+    let mut device = Device::new(&ctx, &e.device);
+    set(
+        &mut control,
+        Params {
+            shooter: Some(Shooter::None),
+            ..Params::default()
+        },
+    );
+    let near = DeviceState::resting(0, 0.0, before_the_wall(0.002));
+    let f = answer(&mut device, &watch, &near);
+    // α is 0.5 in these tests: `operator`, planned on as in free space.
+    assert!(matches!(f.mode, Mode::Operator | Mode::Guiding), "{f:?}");
+    assert!(f.plane.is_none() && f.ellipse.is_none(), "{f:?}");
+    daemon.stop();
+}
+
+#[test]
+fn after_the_solution_guiding_wins_over_contact() {
+    let daemon = common::start(Some("wall_hole"), true);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let watch = common::watcher(&ctx, &e.publish, &["feedback"]);
+    let mut device = Device::new(&ctx, &e.device);
+    assert!(
+        common::wait_until(LONG, || control.status().solved),
+        "wall_hole not solved"
+    );
+    let near = DeviceState::resting(0, 0.0, before_the_wall(0.002));
+    let f = answer(&mut device, &watch, &near);
+    assert_eq!(f.mode, Mode::Guiding, "{f:?}");
+    assert!(f.plane.is_none() && f.ellipse.is_none(), "{f:?}");
+    daemon.stop();
+}
+
+#[test]
+fn a_state_of_another_version_still_moves_the_sequence_on() {
+    let daemon = common::start(Some("wall_hole"), false);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    let watch = common::watcher(&ctx, &e.publish, &["feedback"]);
+    let mut device = Device::new(&ctx, &e.device);
+    let good = DeviceState::resting(0, 0.0, before_the_wall(0.05));
+    answer(&mut device, &watch, &good);
+    let before = control.status().dropped;
+    let mut old = serde_json::to_value(DeviceState {
+        seq: device.seq,
+        ..good.clone()
+    })
+    .unwrap();
+    old["v"] = 1.into();
+    let payload = rmp_serde::to_vec_named(&old).unwrap();
+    device
+        .publisher
+        .socket()
+        .send_multipart([&b"device"[..], &payload], 0)
+        .unwrap();
+    device.seq += 1;
+    answer(&mut device, &watch, &good);
+    let after = control.status().dropped;
+    assert_eq!(after.bad_version, before.bad_version + 1, "{after:?}");
+    assert_eq!(after.seq_gaps, before.seq_gaps, "{after:?}");
+    daemon.stop();
+}
+
+#[test]
+fn a_paths_length_is_translation_plus_the_parts_radius_times_rotation() {
+    let daemon = common::start(Some("wall_hole"), true);
+    let e = daemon.endpoints().clone();
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &e.control);
+    assert!(common::wait_until(LONG, || control.status().solved));
+    let Response::GetPath(path) = control.ok(Command::GetPath) else {
+        panic!("no path")
+    };
+    let Response::GetScene(scene) = control.ok(Command::GetScene { first: 0 }) else {
+        panic!("no scene")
+    };
+    // The part's radius about its origin: half a box's diagonal, or the
+    // farthest vertex of its mesh.
+    let radius = match scene.part {
+        hrrtc_proto::Shape::Box { size } => size.iter().map(|s| s * s).sum::<f64>().sqrt() / 2.0,
+        hrrtc_proto::Shape::Mesh { mesh, chunks, .. } => (0..chunks)
+            .flat_map(|chunk| {
+                let Response::GetMesh(c) = control.ok(Command::GetMesh { mesh, chunk }) else {
+                    panic!("no chunk")
+                };
+                c.positions
+                    .chunks(3)
+                    .map(|p| p.iter().map(|&x| (x as f64).powi(2)).sum::<f64>().sqrt())
+                    .collect::<Vec<_>>()
+            })
+            .fold(0.0, f64::max),
+    };
+    let mut length = 0.0;
+    for w in path.waypoints.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let d: f64 = (0..3)
+            .map(|i| (a.position[i] - b.position[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let dot: f64 = (0..4).map(|i| a.orientation[i] * b.orientation[i]).sum();
+        let angle = 2.0 * dot.abs().min(1.0).acos();
+        length += d + radius * angle;
+    }
+    assert!(
+        (length - path.length).abs() <= 1e-4 * path.length.max(1.0),
+        "recomputed {length}, sent {}",
+        path.length
+    );
     daemon.stop();
 }

@@ -10,15 +10,19 @@ fn workspace() -> PathBuf {
 }
 
 /// The Python packages the tests use: a protocol client (pyzmq, msgpack)
-/// the independent geometry re-check (python-fcl, numpy) and the browser
-/// tests (selenium and pillow, with Debian's chromium and chromium-driver).
-const PACKAGES: [&str; 6] = [
+/// the independent geometry re-check (python-fcl, numpy), the browser
+/// tests (selenium and pillow, with Debian's chromium and chromium-driver)
+/// and the tests of the client package in clients/python (pytest, and
+/// jsonschema for proto/schema.json).
+const PACKAGES: [&str; 8] = [
     "pyzmq",
     "msgpack",
     "python-fcl",
     "numpy",
     "selenium",
     "pillow",
+    "pytest",
+    "jsonschema",
 ];
 
 /// Python with [`PACKAGES`]: `$HRRTC_PYTHON` if set, else a virtual

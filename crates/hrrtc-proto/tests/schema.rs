@@ -17,17 +17,20 @@ fn schema() -> Value {
 #[test]
 fn the_schema_file_is_what_the_types_generate() {
     let generated = serde_json::to_string_pretty(&schema()).unwrap() + "\n";
-    let file = proto_dir().join("schema.json");
-    if std::env::var_os("HRRTC_BLESS").is_some() {
-        std::fs::write(&file, &generated).unwrap();
+    // proto/schema.json, and the Python client's copy of it.
+    let client = proto_dir().join("../clients/python/hrrtc_client/schema.json");
+    for file in [proto_dir().join("schema.json"), client] {
+        if std::env::var_os("HRRTC_BLESS").is_some() {
+            std::fs::write(&file, &generated).unwrap();
+        }
+        let on_disk = std::fs::read_to_string(&file).unwrap_or_default();
+        assert!(
+            on_disk == generated,
+            "{} is not what hrrtc-proto generates: run \
+             HRRTC_BLESS=1 cargo test -p hrrtc-proto --test schema and review the diff",
+            file.display()
+        );
     }
-    let on_disk = std::fs::read_to_string(&file).unwrap_or_default();
-    assert!(
-        on_disk == generated,
-        "proto/schema.json is not what hrrtc-proto generates: run \
-         `cargo run -p hrrtc-proto --example schema > proto/schema.json` \
-         (or HRRTC_BLESS=1 cargo test -p hrrtc-proto --test schema) and review the diff"
-    );
 }
 
 /// The keys of a definition, in order (`v` first for a message).

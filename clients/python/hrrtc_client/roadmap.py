@@ -1,0 +1,65 @@
+"""The roadmap as the daemon numbers it, rebuilt from roadmap deltas and,
+when some were lost, from `get_roadmap` pages (proto/PROTOCOL.md section 9).
+
+`Roadmap` holds nodes [0, n) and edges [0, e) of one generation. `take`
+accepts any delta or page and keeps what lies past what it holds, so
+nothing is taken twice; a delta that starts beyond it is a gap, and
+`catch_up` pages from where it stands until the daemon has nothing more.
+"""
+
+from __future__ import annotations
+
+from typing import List, Optional, Tuple
+
+from .messages import Pose, RoadmapDelta, RoadmapPage
+
+
+class Roadmap:
+    def __init__(self):
+        self.generation: Optional[int] = None
+        self.nodes: List[Pose] = []
+        self.sources: List[str] = []
+        self.edges: List[Tuple[int, int]] = []
+        self.gaps = 0
+        self.pages = 0
+
+    def clear(self, generation: Optional[int]) -> None:
+        self.generation = generation
+        self.nodes, self.sources, self.edges = [], [], []
+
+    def take(self, piece) -> bool:
+        """Takes a RoadmapDelta or RoadmapPage; False (taking nothing) when
+        it starts past what this roadmap holds: deltas were lost."""
+        generation = getattr(piece, "generation", None)
+        if generation != self.generation:
+            self.clear(generation)
+        first_edge = piece.first_edge if piece.first_edge is not None else len(self.edges)
+        if piece.first_node > len(self.nodes) or first_edge > len(self.edges):
+            self.gaps += 1
+            return False
+        skip = len(self.nodes) - piece.first_node
+        self.nodes.extend(piece.nodes[skip:])
+        sources = piece.sources or ["unknown"] * len(piece.nodes)
+        self.sources.extend(sources[skip:])
+        self.edges.extend((a, b) for a, b in piece.edges[len(self.edges) - first_edge:])
+        return True
+
+    def catch_up(self, control) -> RoadmapPage:
+        """Pages from where this roadmap stands until a page is empty; a
+        page of another generation starts it again from 0. Returns the last
+        page, whose totals the roadmap then holds."""
+        while True:
+            page = control.get_roadmap(len(self.nodes), len(self.edges))
+            self.pages += 1
+            if page.generation != self.generation:
+                self.clear(page.generation)
+                continue
+            self.take(page)
+            if not page.nodes and not page.edges:
+                return page
+
+    def on_delta(self, delta: RoadmapDelta, control) -> None:
+        """Takes a delta, catching up by pages when it does not join on."""
+        if not self.take(delta):
+            self.catch_up(control)
+            self.take(delta)

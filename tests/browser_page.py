@@ -14,13 +14,13 @@ import json
 import sys
 import time
 
-import msgpack
 import numpy as np
-import zmq
 from PIL import Image
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
+
+from hrrtc_client import Control
 
 BACKGROUND = (0x14, 0x17, 0x1C)
 
@@ -36,21 +36,14 @@ def browser():
 
 
 class Daemon:
-    """get_status over the control socket (PROTOCOL.md section 10)."""
+    """get_status over the control socket (PROTOCOL.md section 10), through
+    the project's client package (clients/python)."""
 
     def __init__(self, endpoint):
-        self.socket = zmq.Context.instance().socket(zmq.REQ)
-        self.socket.setsockopt(zmq.LINGER, 0)
-        self.socket.setsockopt(zmq.RCVTIMEO, 3000)
-        self.socket.connect(endpoint)
-        self.id = 0
+        self.control = Control(endpoint, timeout=3.0)
 
     def status(self):
-        self.id += 1
-        self.socket.send(msgpack.packb({"v": 2, "id": self.id, "cmd": "get_status"}))
-        reply = msgpack.unpackb(self.socket.recv())
-        assert reply["ok"], reply
-        return reply["result"]
+        return self.control.request("get_status")
 
 
 def wait(what, condition, seconds, show=None):

@@ -38,6 +38,8 @@ fn page(args: &[&str]) -> serde_json::Value {
     let out = Command::new(hrrtc_link::pyenv::python())
         .arg(root().join("tests/browser_page.py"))
         .args(args)
+        // The client package, from the source tree.
+        .env("PYTHONPATH", root().join("clients/python"))
         .output()
         .expect("python runs");
     assert!(

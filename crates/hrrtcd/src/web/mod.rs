@@ -47,7 +47,8 @@ pub const MAX_INBOUND: usize = hrrtc_proto::MAX_FRAME_BYTES + 64;
 /// How long a client may leave a message unsent (its receive window
 /// closed) before it is closed.
 pub const SEND_TIMEOUT: Duration = Duration::from_secs(10);
-/// How often at most a client is written to: 60 Hz, a display's rate.
+/// How often at most a client is written to: every 16 ms (62.5 Hz), about
+/// a display's rate; each flush sends every message waiting.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(16);
 
 /// Where the gateway listens and where it finds three.js.

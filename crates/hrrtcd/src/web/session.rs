@@ -2,8 +2,8 @@
 //! device states must decode as the protocol's DeviceState and come from the
 //! tab that holds the device; control requests go to the daemon, whose reply
 //! comes back on topic `reply` (an error reply when the gateway cannot pass
-//! a request on). What it receives waits in its mailbox, and is written at
-//! most 60 times a second; a client that takes nothing for [`SEND_TIMEOUT`]
+//! a request on). What it receives waits in its mailbox, and is flushed at
+//! most every [`FLUSH_EVERY`]; a client that takes nothing for [`SEND_TIMEOUT`]
 //! is closed.
 
 use std::sync::Arc;

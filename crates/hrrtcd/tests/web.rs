@@ -373,3 +373,119 @@ fn slow_request_heads_do_not_keep_page_loads_out() {
     );
     d.stop();
 }
+
+/// A TCP connection to `web` from the loopback address `source`, so that
+/// one test plays several hosts.
+fn connect_from(source: [u8; 4], web: SocketAddr) -> std::io::Result<TcpStream> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_io()
+        .build()?;
+    let stream = rt.block_on(async {
+        let s = tokio::net::TcpSocket::new_v4()?;
+        s.bind(SocketAddr::from((source, 0)))?;
+        s.connect(web).await
+    })?;
+    let stream = stream.into_std()?;
+    stream.set_nonblocking(false)?;
+    stream.set_read_timeout(Some(Duration::from_secs(5)))?;
+    Ok(stream)
+}
+
+/// A WebSocket from `source` that, once open, says nothing; `None` when
+/// the gateway refused it.
+fn silent_ws(source: [u8; 4], web: SocketAddr) -> Option<Ws> {
+    let stream = connect_from(source, web).ok()?;
+    tungstenite::client(format!("ws://{web}/ws?streams=none"), stream)
+        .ok()
+        .map(|(ws, _)| ws)
+}
+
+#[test]
+fn silent_websockets_and_slow_heads_do_not_keep_a_page_or_a_client_out() {
+    let (d, web) = daemon(Some("wall_hole"), false, None);
+    let ctx = zmq::Context::new();
+    let mut control = Control::new(&ctx, &d.endpoints().control);
+    // 100 slow request heads from one host, renewed.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let slow = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut held: Vec<TcpStream> = Vec::new();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                held.retain_mut(|s| s.write_all(b"X").is_ok());
+                while held.len() < 100 {
+                    let Ok(mut s) = connect_from([127, 0, 0, 3], web) else {
+                        break;
+                    };
+                    let _ = s.write_all(b"GET / HTTP/1.1\r\nX-Slow: ");
+                    held.push(s);
+                }
+                std::thread::sleep(Duration::from_millis(200));
+            }
+        })
+    };
+    // 100 silent WebSockets from another host: it gets half the places.
+    let mut silent: Vec<Ws> = (0..100)
+        .filter_map(|_| silent_ws([127, 0, 0, 2], web))
+        .collect();
+    assert_eq!(silent.len(), 8, "one address holds half the places");
+    // Page loads and a real client, from a third host, each within 2 s.
+    let (mut served, mut slowest) = (0, Duration::ZERO);
+    for _ in 0..40 {
+        let asked = std::time::Instant::now();
+        let (code, body) = get(web, "/");
+        let took = asked.elapsed();
+        if code == 200 && !body.is_empty() && took <= Duration::from_secs(2) {
+            served += 1;
+        }
+        slowest = slowest.max(took);
+    }
+    assert!(
+        served >= 38,
+        "{served} of 40 page loads, the slowest in {slowest:?}"
+    );
+    let asked = std::time::Instant::now();
+    let mut real = ws(web);
+    let status = request(&mut real, 1, Command::GetStatus);
+    assert!(status.outcome.is_ok() && asked.elapsed() <= Duration::from_secs(2));
+    drop(real);
+
+    // Every place taken by silent clients of two hosts: once they have
+    // been silent a while, a newcomer closes the one silent longest.
+    silent.extend((0..100).filter_map(|_| silent_ws([127, 0, 0, 4], web)));
+    assert_eq!(silent.len(), 16, "two addresses fill the places");
+    assert!(wait_until(Duration::from_secs(30), || web_counters(
+        &mut control
+    )
+    .clients
+        == 16));
+    let closed = web_counters(&mut control).closed;
+    let mut fastest_in = None;
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            let asked = std::time::Instant::now();
+            match connect_from([127, 0, 0, 1], web)
+                .ok()
+                .and_then(|s| tungstenite::client(format!("ws://{web}/ws"), s).ok())
+            {
+                Some(_) => {
+                    fastest_in = Some(asked.elapsed());
+                    true
+                }
+                None => false,
+            }
+        }),
+        "no newcomer got a place from the silent clients"
+    );
+    assert!(
+        fastest_in.unwrap() <= Duration::from_secs(2),
+        "{fastest_in:?}"
+    );
+    assert!(
+        web_counters(&mut control).closed > closed,
+        "no silent client was closed"
+    );
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    slow.join().unwrap();
+    d.stop();
+}

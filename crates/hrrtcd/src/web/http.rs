@@ -9,11 +9,11 @@
 
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
-use tokio::sync::Semaphore;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 use tokio_tungstenite::tungstenite::handshake::server::{ErrorResponse, Request, Response};
 use tokio_tungstenite::tungstenite::http::StatusCode;
 use tokio_tungstenite::tungstenite::Error;
@@ -284,25 +284,31 @@ async fn upgrade(
         let why = "not a WebSocket upgrade\n";
         return refuse(&mut stream, &hub.counters, "400 Bad Request", why).await;
     }
-    let mut place = None;
+    let refusal = if !own_host(head.header("host").unwrap_or(""), hub.listen) {
+        Some((StatusCode::FORBIDDEN, "not this gateway's host\n"))
+    } else if !own_origin(&head) {
+        Some((StatusCode::FORBIDDEN, "a page of another origin\n"))
+    } else {
+        None
+    };
+    // A place, taken before the handshake so that the cap holds however
+    // many upgrades arrive at once: a free one, or the one a client silent
+    // long enough gives up.
+    let peer = stream
+        .peer_addr()
+        .map_or(IpAddr::from([0, 0, 0, 0]), |a| a.ip());
+    let mut place = match refusal {
+        Some(_) => None,
+        None => take_place(&hub, peer).await,
+    };
     // Whether the rules refused (and counted) it, so that a refusal whose
     // answer then times out is not counted twice.
     let mut refused = false;
     let rules = |_: &Request, response: Response| {
-        let refusal = if !own_host(head.header("host").unwrap_or(""), hub.listen) {
-            (StatusCode::FORBIDDEN, "not this gateway's host\n")
-        } else if !own_origin(&head) {
-            (StatusCode::FORBIDDEN, "a page of another origin\n")
-        } else {
-            // The client's place is taken before any await, so the cap
-            // holds however many upgrades arrive at once.
-            match hub.places.clone().try_acquire_owned() {
-                Ok(p) => {
-                    place = Some(p);
-                    return Ok(response);
-                }
-                Err(_) => (StatusCode::SERVICE_UNAVAILABLE, "too many clients\n"),
-            }
+        let refusal = match (refusal, &place) {
+            (Some(r), _) => r,
+            (None, Some(_)) => return Ok(response),
+            (None, None) => (StatusCode::SERVICE_UNAVAILABLE, "too many clients\n"),
         };
         refused = true;
         Counters::add(&hub.counters.refused);
@@ -324,8 +330,31 @@ async fn upgrade(
             return;
         }
     };
-    let Some(place) = place else { return };
-    session::run(ws, hub, id, streams, place).await;
+    let Some(place) = place.take() else { return };
+    session::run(ws, hub, id, peer, streams, place).await;
+}
+
+/// How long a newcomer waits for the place of the client it closed.
+const EVICTION_WAIT: Duration = Duration::from_secs(1);
+
+/// A WebSocket place: a free one, else the one of the client silent
+/// longest (never the driver's), once it has closed; `None` when `peer`
+/// already holds its share, or every holder spoke lately.
+async fn take_place(hub: &Hub, peer: IpAddr) -> Option<OwnedSemaphorePermit> {
+    if hub.holders.address_full(peer) {
+        return None;
+    }
+    if let Ok(p) = hub.places.clone().try_acquire_owned() {
+        return Some(p);
+    }
+    let driver = crate::latest::lock(&hub.driver).map(|(id, _)| id);
+    if !hub.holders.evict_for_newcomer(driver, Instant::now()) {
+        return None;
+    }
+    tokio::time::timeout(EVICTION_WAIT, hub.places.clone().acquire_owned())
+        .await
+        .ok()
+        .and_then(Result::ok)
 }
 
 /// Browsers always send Origin; a program that sends none is no page.

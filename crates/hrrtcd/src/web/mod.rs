@@ -13,13 +13,16 @@
 //!   on, what leaves waits in a [`mailbox::Mailbox`] that keeps only the
 //!   newest of each kind, so a slow tab loses messages, never the daemon's
 //!   memory;
-//! - [`envelope`]: the topic-then-message layout of a WebSocket message.
+//! - [`envelope`]: the topic-then-message layout of a WebSocket message;
+//! - [`places`]: who holds the WebSocket places, and who gives one up to a
+//!   newcomer when they are full.
 
 mod assets;
 mod bridge;
 mod envelope;
 mod http;
 mod mailbox;
+mod places;
 mod replay;
 mod session;
 
@@ -36,7 +39,8 @@ use crate::endpoints::Endpoints;
 use crate::shutdown::Shutdown;
 use mailbox::Mailbox;
 
-/// WebSocket clients at once; more are answered 503.
+/// WebSocket clients at once; past them a newcomer closes the client
+/// silent longest ([`places`]), or is answered 503.
 pub const MAX_CLIENTS: usize = 16;
 /// TCP connections at once, WebSocket or not (a page loads a few files in
 /// parallel); more are closed at once.
@@ -63,6 +67,11 @@ pub struct WebConfig {
 
 /// Debian's `libjs-three`.
 pub const DEFAULT_THREE: &str = "/usr/share/javascript/three";
+
+/// How often the page says something on each of its WebSockets (a
+/// `get_status`), so that it is never the silent client a newcomer closes.
+pub const HEARTBEAT: Duration = Duration::from_secs(2);
+pub use places::{EVICTABLE_AFTER, IDLE_TIMEOUT};
 
 /// What the gateway counted, as the status's `web` key.
 #[derive(Default)]
@@ -110,6 +119,8 @@ pub(crate) struct Hub {
     pub listen: SocketAddr,
     /// One permit per WebSocket client, [`MAX_CLIENTS`] in all.
     pub places: Arc<tokio::sync::Semaphore>,
+    /// The clients holding them.
+    pub holders: places::Places,
 }
 
 /// Why the gateway cannot start.
@@ -167,6 +178,7 @@ impl Gateway {
             three: config.three.clone(),
             listen: address,
             places: Arc::new(tokio::sync::Semaphore::new(MAX_CLIENTS)),
+            holders: places::Places::default(),
         });
         let bridge = bridge::Bridge::connect(
             endpoints,

@@ -4,7 +4,10 @@
 //! comes back on topic `reply` (an error reply when the gateway cannot pass
 //! a request on). What it receives waits in its mailbox, and is flushed at
 //! most every [`FLUSH_EVERY`]; a client that takes nothing for [`SEND_TIMEOUT`]
-//! is closed.
+//! is closed, and so is one that sends nothing for [`IDLE_TIMEOUT`], or that
+//! a newcomer finds silent longest when every place is taken ([`places`]).
+//!
+//! [`places`]: super::places
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -19,6 +22,7 @@ use tokio_tungstenite::WebSocketStream;
 use super::bridge::ControlRequest;
 use super::envelope::unwrap;
 use super::mailbox::Mailbox;
+use super::places::{Holder, IDLE_TIMEOUT};
 use super::replay::Replay;
 use super::{Counters, Hub, FLUSH_EVERY, MAX_INBOUND, SEND_TIMEOUT};
 
@@ -37,6 +41,7 @@ struct Place {
 impl Drop for Place {
     fn drop(&mut self) {
         crate::latest::lock(&self.hub.mailboxes).retain(|m| m.id != self.id);
+        self.hub.holders.leave(self.id);
         self.hub
             .counters
             .clients
@@ -64,6 +69,7 @@ pub async fn run(
     ws: WebSocketStream<Replay>,
     hub: Arc<Hub>,
     id: u64,
+    peer: std::net::IpAddr,
     streams: bool,
     permit: OwnedSemaphorePermit,
 ) {
@@ -73,6 +79,8 @@ pub async fn run(
     if streams {
         crate::latest::lock(&hub.mailboxes).push(mailbox.clone());
     }
+    let holder = Arc::new(Holder::new(id, peer));
+    hub.holders.join(holder.clone());
     let _place = Place {
         hub: hub.clone(),
         id,
@@ -103,6 +111,9 @@ pub async fn run(
     };
     let reader = async {
         while let Some(message) = source.next().await {
+            if matches!(message, Ok(Message::Binary(_))) {
+                holder.heard();
+            }
             match message {
                 Ok(Message::Binary(bytes)) => inbound(&hub, &mailbox, &bytes),
                 Ok(Message::Close(_)) => return,
@@ -128,9 +139,22 @@ pub async fn run(
             }
         }
     };
+    // Silent too long: closed, as when a newcomer needs the place.
+    let silent = async {
+        loop {
+            let deadline = holder.last_heard() + IDLE_TIMEOUT;
+            if Instant::now() >= deadline {
+                tracing::info!(client = id, "web client silent {IDLE_TIMEOUT:?}: closed");
+                return;
+            }
+            tokio::time::sleep_until(deadline.into()).await;
+        }
+    };
     tokio::select! {
         () = writer => {}
         () = reader => {}
+        () = silent => Counters::add(&hub.counters.closed),
+        () = holder.evicted.notified() => Counters::add(&hub.counters.closed),
     }
 }
 

@@ -6,6 +6,10 @@
 import { encode } from './msgpack.js';
 
 const PERIOD_MS = 10; // 100 Hz, the low end of the device rates
+// While not driving, a control request every 2 s: the gateway closes a
+// client that says nothing when it needs the place (PROTOCOL.md section 15).
+const HEARTBEAT_MS = 2000;
+let heartbeats = 0;
 let ws = null;
 let pose = null;
 let seq = 0;
@@ -25,6 +29,11 @@ setInterval(() => {
   ws.send(encode('device', state));
   postMessage(seq);
 }, PERIOD_MS);
+
+setInterval(() => {
+  if (pose || !ws || ws.readyState !== WebSocket.OPEN) return;
+  ws.send(encode('control', { v: 2, id: ++heartbeats, cmd: 'get_status' }));
+}, HEARTBEAT_MS);
 
 onmessage = (e) => {
   if (e.data.url && !ws) connect(e.data.url);

@@ -130,6 +130,11 @@ const connection = new Connection(url, onMessage, async (up) => {
 });
 page.connection = connection;
 
+// Say something every 2 s, so the gateway never takes this tab for a silent
+// client when its places are full (PROTOCOL.md section 15).
+const HEARTBEAT_MS = 2000;
+setInterval(() => { if (connection.open) connection.request('get_status').catch(() => {}); }, HEARTBEAT_MS);
+
 // The device states go out from a worker, at their own rate.
 const device = new Worker('/app/device.js', { type: 'module' });
 // The worker only sends: it asks for no stream.

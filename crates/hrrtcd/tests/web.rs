@@ -440,6 +440,7 @@ fn silent_websockets_and_slow_heads_do_not_keep_a_page_or_a_client_out() {
         }
         slowest = slowest.max(took);
     }
+    eprintln!("{served} of 40 page loads within 2 s, the slowest in {slowest:?}");
     assert!(
         served >= 38,
         "{served} of 40 page loads, the slowest in {slowest:?}"
@@ -477,6 +478,7 @@ fn silent_websockets_and_slow_heads_do_not_keep_a_page_or_a_client_out() {
         }),
         "no newcomer got a place from the silent clients"
     );
+    eprintln!("a newcomer got a silent client's place in {fastest_in:?}");
     assert!(
         fastest_in.unwrap() <= Duration::from_secs(2),
         "{fastest_in:?}"

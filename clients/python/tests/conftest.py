@@ -13,7 +13,7 @@ REPO = Path(__file__).resolve().parents[3]
 
 
 def binary(env, name):
-    path = os.environ.get(env) or str(REPO / "target" / "release" / name)
+    path = os.path.abspath(os.environ.get(env) or str(REPO / "target" / "release" / name))
     if not os.access(path, os.X_OK):
         pytest.fail(f"no {name} at {path}: build it (cargo build --release) or set ${env}")
     return path

@@ -80,13 +80,14 @@ def test_a_client_that_loses_deltas_rebuilds_the_roadmap_from_pages(daemon):
     late = Roadmap()
     late.catch_up(control)
     assert late.edges == roadmap.edges and late.sources == roadmap.sources
-    # A reset starts a new generation, which the pages show.
+    # A reset starts a new generation, which the pages show, even to a
+    # client that asks from where it stood in the old one.
     control.reset()
-    page = control.get_roadmap()
+    page = control.get_roadmap(len(roadmap.nodes), len(roadmap.edges))
     assert page.generation == status.generation + 1 and page.nodes_total == 0
-    with pytest.raises(DaemonError) as e:
-        control.get_roadmap(first_node=10)
-    assert e.value.code == "invalid_param"
+    assert not page.nodes and not page.edges
+    roadmap.catch_up(control)
+    assert roadmap.generation == page.generation and not roadmap.nodes
 
 
 def test_no_daemon_gives_no_reply_within_the_timeouts():

@@ -101,9 +101,9 @@ fn the_feedback_fixture_draws_its_ellipse_by_the_documented_convention() {
 #[test]
 fn the_path_fixtures_length_is_its_waypoints_by_the_documented_metric() {
     // Computed apart from the crate, from the golden file's waypoints:
-    // 0.550364 + 0.24 + 0.292233 m of translation and a quarter turn at the
+    // 0.579137 + 0.24 + 0.27 m of translation and a quarter turn at the
     // cube's radius √3 · 0.05 m.
-    let expected = 1.218_631_252_474_296;
+    let expected = 1.225_172_241_740_376_8;
     for p in [golden("path"), golden("reply_get_path")["result"].clone()] {
         let path: Path = serde_json::from_value(p).unwrap();
         assert!((path.length - expected).abs() < 1e-9, "{}", path.length);

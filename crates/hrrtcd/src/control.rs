@@ -237,13 +237,10 @@ impl Control {
             Request::GetRoadmap {
                 first_node,
                 first_edge,
-            } => self
-                .status
-                .planner
-                .published
-                .page(first_node, first_edge)
-                .map(|p| Response::GetRoadmap(Box::new(p)))
-                .map_err(|why| (ErrorCode::InvalidParam, why.to_string())),
+            } => {
+                let page = self.status.planner.published.page(first_node, first_edge);
+                Ok(Response::GetRoadmap(Box::new(page)))
+            }
         })
     }
 

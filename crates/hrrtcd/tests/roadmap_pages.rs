@@ -9,7 +9,7 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::Control;
-use hrrtc_proto::{Command, ErrorCode, Event, Response, RoadmapDelta, RoadmapPage};
+use hrrtc_proto::{Command, Event, Response, RoadmapDelta, RoadmapPage};
 
 const LONG: Duration = Duration::from_secs(60);
 
@@ -121,12 +121,14 @@ fn a_client_that_drops_deltas_catches_up_from_pages_and_a_late_one_gets_everythi
     );
     assert!(last.delta_seq.is_some());
 
-    // Past what the deltas carried is an argument out of range.
-    let past = control.request(Command::GetRoadmap {
-        first_node: status.nodes + 1,
-        first_edge: 0,
-    });
-    assert_eq!(past.outcome.unwrap_err().code, ErrorCode::InvalidParam);
+    // Past what the deltas carried: an empty page, with the totals and the
+    // generation, so a client of an older generation sees the reset.
+    let past = page(&mut control, status.nodes + 1, 0);
+    assert!(past.nodes.is_empty() && past.edges.is_empty());
+    assert_eq!(
+        (past.generation, past.nodes_total),
+        (status.generation, status.nodes)
+    );
     daemon.stop();
 }
 

@@ -25,7 +25,9 @@ pub enum ErrorCode {
     UnknownCommand,
     /// The request's `v` is not the daemon's protocol version.
     BadVersion,
-    /// An argument out of its range (`set_params`), or an empty name.
+    /// An argument of the right type that breaks a rule: a real that is not
+    /// finite, a number out of its range, a string none of an enum's
+    /// values, an empty or over-long name or path.
     InvalidParam,
     /// The command needs a scene and none is loaded.
     NoScene,

@@ -91,7 +91,7 @@ pub struct ParamValues {
     /// it is wide.
     pub ellipse_max_phi: f64,
     /// The part is in contact when it collides or comes closer than this to
-    /// a box obstacle (m).
+    /// any obstacle, box or mesh (m).
     pub contact_threshold: f64,
     /// Contact configurations rest between δ/2 and δ/2 + this from the
     /// surface (m).

@@ -30,7 +30,8 @@ pub enum Command {
         /// The client's name, for the daemon's log.
         client: String,
     },
-    /// Loads a scene file (a path on the daemon's machine) and resets the
+    /// Loads a scene file, named relative to the daemon's scene directory
+    /// (`.toml` may be left out; nothing outside it), and resets the
     /// planner; the roadmap starts again from node 0.
     LoadScene { path: String },
     /// Changes some planner parameters; the others keep their values.

@@ -124,7 +124,9 @@ pub(crate) fn validate_roadmap_page(p: &RoadmapPage) -> Result<(), Invalid> {
             Problem::Inconsistent("one source per node"),
         ));
     }
-    let past = |first: u64, len: usize, total: u64| first.saturating_add(len as u64) > total;
+    // An empty page may start anywhere: it answers a number past the totals.
+    let past =
+        |first: u64, len: usize, total: u64| len > 0 && first.saturating_add(len as u64) > total;
     if past(p.first_node, p.nodes.len(), p.nodes_total) {
         return Err(invalid(
             "nodes",

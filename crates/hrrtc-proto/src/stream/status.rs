@@ -43,13 +43,14 @@ pub struct Status {
     pub dropped: Dropped,
     /// Planning time since the last start from scratch, pauses excluded (s).
     pub elapsed_s: f64,
-    /// The loaded scene's name, `None` before any `load_scene`.
+    /// The loaded scene's name (the scene file's `name`), `None` before
+    /// any scene is loaded.
     pub scene: Option<String>,
     /// The roadmap generation: one more at every `load_scene` and every
     /// `reset`, each of which starts the roadmap again from node 0, so a
     /// viewer that sees it change discards what it drew. Also in
-    /// `get_scene` and the roadmap's deltas and pages. Absent from older
-    /// daemons' statuses (then 0).
+    /// `get_scene` and the roadmap's deltas and pages. 0 for the scene the
+    /// daemon starts with. Absent from older daemons' statuses (then 0).
     #[serde(default)]
     pub generation: u64,
     /// The roadmap reached the daemon's node cap (`hrrtcd --max-nodes`):
@@ -157,7 +158,8 @@ pub struct Connections {
     pub evicted: u64,
     /// Closed for not finishing the handshake in time.
     pub handshake_timeouts: u64,
-    /// Closed for a greeting that is not ZMTP 3 with the NULL mechanism.
+    /// Closed for a greeting that is not ZMTP 3 with the daemon's
+    /// mechanism (NULL, or CURVE when it has keys).
     pub greeting: u64,
     /// Closed for a frame with unknown flags, or a command inside a message.
     pub flags: u64,
@@ -235,7 +237,8 @@ pub struct Sources {
     #[serde(default)]
     pub projected: SourceCounts,
     /// Human-mode iterations that drew nothing, because `q_device` had not
-    /// moved by the edge-validation step since the last one drawn.
+    /// moved by the edge-validation step since the last one drawn: only at
+    /// α = 0 (otherwise such an iteration draws a random sample).
     pub unchanged: u64,
 }
 
@@ -246,7 +249,8 @@ pub struct Sources {
 pub struct SourceCounts {
     /// Samples drawn.
     pub drawn: u64,
-    /// Samples added to the roadmap.
+    /// Iterations whose sample added at least one node (one random
+    /// iteration can add up to three `random` nodes).
     pub accepted: u64,
     /// Samples refused (in collision, out of bounds, or not connectable).
     pub rejected: u64,

@@ -83,28 +83,38 @@ impl<M: Message + Serialize + PartialEq + Debug> Golden for M {
 /// A 10° turn about Z, the part slightly turned while it slides on the wall.
 pub const TURNED: Quat = [0.0, 0.0, 0.087_155_742_747_658_17, 0.996_194_698_091_745_5];
 
+/// 0.1 rad about Z.
+pub const TURNED_A_LITTLE: Quat = [0.0, 0.0, 0.049_979_169_270_678_33, 0.998_750_260_394_966_1];
+
 /// The goal's orientation in `wall_hole`: 90° about Z.
 pub const QUARTER_TURN: Quat = [0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2];
 
 /// The operator slides the cube of `wall_hole` along the wall's face
-/// (x = -0.025), up and towards the hole, pushing against it.
+/// (x = -0.025), up and towards the hole, pushing against it. The cube,
+/// turned 10° about z, rests 0.4 mm off the face (the device's collision
+/// response keeps it out), with its edge nearest the wall at y = 0.0094; the
+/// handle is pressed 3.8 mm further in.
 pub fn device_state_contact() -> DeviceState {
     DeviceState {
         frame_id: "scene".into(),
         seq: 48_213,
         t: 192.852,
-        pose: Pose::new([-0.075, 0.05, 0.06], TURNED),
-        handle: Pose::new([-0.0712, 0.0508, 0.0598], TURNED),
+        pose: Pose::new([-0.0833, 0.05, 0.0], TURNED),
+        handle: Pose::new([-0.0795, 0.0508, -0.0002], TURNED),
         force: [2.4, 0.6, -0.3],
         torque: [0.0, 0.0, 0.012],
         contact: Some(Contact {
-            point: [-0.025, 0.05, 0.06],
+            point: [-0.025, CONTACT_Y, 0.0],
             normal: [-1.0, 0.0, 0.0],
-            depth: 0.0004,
+            depth: 0.0,
         }),
         delta_p: Some([0.0, 0.0012, 0.0004]),
     }
 }
+
+/// Where the turned cube's edge nearest the wall meets it:
+/// 0.05 + 0.05 (sin 10° − cos 10°).
+pub const CONTACT_Y: f64 = 0.009_442;
 
 /// The cube in free space near the start, moving towards the wall.
 pub fn device_state_free() -> DeviceState {
@@ -130,28 +140,45 @@ pub fn feedback_contact() -> Feedback {
         force: [0.0, 0.0, 0.0],
         torque: [0.0, 0.0, 0.0],
         mode: Mode::Contact,
+        // Through the mean of the part's vertices within 1 mm of the
+        // lowest above the plane: the two ends of the cube's nearest edge.
         plane: Some(ContactPlane {
-            point: [-0.025, 0.05, 0.06],
+            point: [-0.025, CONTACT_Y, 0.0],
             normal: [-1.0, 0.0, 0.0],
             tangent: [0.0, 1.0, 0.0],
         }),
-        // With n = -x, t_c = y (x is too close to n) and n × t_c = -z: a
-        // major axis rising along +z lies at a negative θ.
-        ellipse: Some(Ellipse {
-            center: [-0.025, 0.05, 0.06],
-            normal: [-1.0, 0.0, 0.0],
-            tangent: [0.0, 1.0, 0.0],
-            major_axis: [0.0, 0.948_683_298_050_513_8, 0.316_227_766_016_837_94],
-            semi_major: 0.04,
-            semi_minor: 0.02,
-            theta: -0.321_750_554_396_642_2,
-            // exp(4φ) = semi_major / semi_minor = 2.
-            phi: std::f64::consts::LN_2 / 4.0,
-            area: PI * 0.04 * 0.02,
-        }),
+        ellipse: Some(contact_ellipse()),
         pose: Some(device_state_contact().pose),
         handle: Some(device_state_contact().handle),
         received_t: Some(193.439),
+    }
+}
+
+/// The ellipse of [`feedback_contact`], by equations 1–3 from
+/// [`device_state_contact`]'s force and Δp, at the status fixture's spread
+/// scale 0.35 and the default gain 0.004 m²/N.
+fn contact_ellipse() -> Ellipse {
+    let f = device_state_contact().force;
+    let norm = f.iter().map(|x| x * x).sum::<f64>().sqrt();
+    // Equation 1, with -n = +x.
+    let phi = (f[0] / norm).acos();
+    // Equation 2: the axes' ratio.
+    let ratio = (4.0 * phi).exp();
+    let area = 0.004 * norm * 0.35 * 0.35;
+    let semi_minor = (area / PI / ratio).sqrt();
+    // Equation 3: θ from Δ_t = (0, 0.0012, 0.0004) on the plane, from t_c =
+    // y towards n × t_c = -z: negative.
+    let theta = (-0.0004f64).atan2(0.0012);
+    Ellipse {
+        center: [-0.025, CONTACT_Y, 0.0],
+        normal: [-1.0, 0.0, 0.0],
+        tangent: [0.0, 1.0, 0.0],
+        major_axis: [0.0, theta.cos(), -theta.sin()],
+        semi_major: semi_minor * ratio,
+        semi_minor,
+        theta,
+        phi,
+        area: PI * semi_minor * ratio * semi_minor,
     }
 }
 
@@ -162,14 +189,17 @@ pub fn feedback_guiding() -> Feedback {
         t: 244.119,
         device_seq: 61_025,
         device_t: 243.53,
-        force: [1.25, -0.4, 0.75],
-        torque: [0.0, 0.0, -0.02],
+        // 5 mm above the path's middle segment (k = 200 N/m: 1 N down), the
+        // push along it (1 N in x), and 0.1 rad off its orientation about z
+        // (k_r = 0.5 N·m/rad: 0.05 N·m back).
+        force: [1.0, 0.0, -1.0],
+        torque: [0.0, 0.0, -0.05],
         mode: Mode::Guiding,
         plane: None,
         ellipse: None,
         // Every feedback the daemon sends echoes the state it answers.
-        pose: Some(Pose::new([0.1, 0.2, 0.18], QUARTER_TURN)),
-        handle: Some(Pose::new([0.112, 0.196, 0.187], QUARTER_TURN)),
+        pose: Some(Pose::new([0.0, 0.15, 0.155], TURNED_A_LITTLE)),
+        handle: Some(Pose::new([0.004, 0.15, 0.152], TURNED_A_LITTLE)),
         received_t: Some(244.118),
     }
 }
@@ -178,13 +208,14 @@ pub fn status() -> Status {
     Status {
         t: 193.46,
         state: PlannerState::Running,
-        iterations: 48_213,
+        iterations: 46_213,
         iterations_per_s: 3_912.5,
-        nodes: 1_873,
+        // At least the accepted samples and the start and goal.
+        nodes: 1_880,
         edges: 1_901,
         components: 3,
         collision_checks: 412_877,
-        alpha: 0.7,
+        alpha: 0.3,
         solved: false,
         link: Link::Up,
         device_states: 48_190,
@@ -209,7 +240,7 @@ pub fn status() -> Status {
                 accepted: 81,
                 rejected: 14,
             },
-            unchanged: 2_000,
+            unchanged: 0,
         },
         dropped: Dropped {
             undecodable: 2,
@@ -267,7 +298,7 @@ pub fn roadmap_delta() -> RoadmapDelta {
         first_edge: 1_898,
         nodes: vec![
             Pose::new([-0.118, 0.142, 0.097], TURNED),
-            Pose::new([-0.075, 0.05, 0.06], TURNED),
+            Pose::new([-0.0859, 0.05, 0.0], TURNED),
             Pose::new([-0.074, 0.061, 0.064], Pose::IDENTITY.orientation),
         ],
         edges: vec![[1_870, 1_412], [1_871, 1_870], [1_872, 1_871]],
@@ -283,8 +314,8 @@ pub fn path() -> Path {
     let mut path = Path {
         waypoints: vec![
             Pose::new([-0.35, -0.25, -0.2], Pose::IDENTITY.orientation),
-            Pose::new([-0.12, 0.15, 0.1], Pose::IDENTITY.orientation),
-            Pose::new([0.12, 0.15, 0.1], Pose::IDENTITY.orientation),
+            Pose::new([-0.12, 0.15, 0.15], Pose::IDENTITY.orientation),
+            Pose::new([0.12, 0.15, 0.15], Pose::IDENTITY.orientation),
             Pose::new([0.35, 0.25, 0.25], QUARTER_TURN),
         ],
         length: 0.0,
@@ -532,16 +563,16 @@ pub fn scene_info() -> SceneInfo {
         obstacles: vec![
             SceneObstacle {
                 name: "wall below the hole".into(),
-                pose: Pose::new([0.0, 0.0, -0.1], Pose::IDENTITY.orientation),
+                pose: Pose::new([0.0, 0.0, -0.125], Pose::IDENTITY.orientation),
                 shape: Shape::Box {
-                    size: [0.05, 1.0, 0.4],
+                    size: [0.05, 1.0, 0.35],
                 },
             },
             SceneObstacle {
                 name: "wall above the hole".into(),
-                pose: Pose::new([0.0, 0.0, 0.35], Pose::IDENTITY.orientation),
+                pose: Pose::new([0.0, 0.0, 0.375], Pose::IDENTITY.orientation),
                 shape: Shape::Box {
-                    size: [0.05, 1.0, 0.3],
+                    size: [0.05, 1.0, 0.25],
                 },
             },
             SceneObstacle {

@@ -39,15 +39,6 @@ struct Carried {
     edges: Vec<[u64; 2]>,
 }
 
-/// Why a page cannot be cut.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum PageError {
-    #[error("first_node: the deltas have carried {total} nodes, numbered from 0")]
-    NoSuchNode { total: usize },
-    #[error("first_edge: the deltas have carried {total} edges, numbered from 0")]
-    NoSuchEdge { total: usize },
-}
-
 /// The carried roadmap, shared by the planner thread (the only writer) and
 /// the control thread.
 #[derive(Default)]
@@ -92,31 +83,32 @@ impl Published {
 
     /// The page from node `first_node` and edge `first_edge` on: at most a
     /// delta's worth of nodes, and of the edges up to the first that reaches
-    /// past those nodes, as a delta cuts them. A first number equal to the
-    /// total is an empty page (the client is up to date); past it is an
-    /// error.
-    pub fn page(&self, first_node: u64, first_edge: u64) -> Result<RoadmapPage, PageError> {
+    /// past those nodes, as a delta cuts them. A number at or past the total
+    /// gives an empty page of the current generation: a client of another
+    /// generation (a reset came in between) sees it from the generation.
+    pub fn page(&self, first_node: u64, first_edge: u64) -> RoadmapPage {
         let c = lock(&self.0);
-        let node = usize::try_from(first_node)
-            .ok()
-            .filter(|&n| n <= c.nodes.len())
-            .ok_or(PageError::NoSuchNode {
-                total: c.nodes.len(),
-            })?;
-        let edge = usize::try_from(first_edge)
-            .ok()
-            .filter(|&e| e <= c.edges.len())
-            .ok_or(PageError::NoSuchEdge {
-                total: c.edges.len(),
-            })?;
+        let clamp = |n: u64, total: usize| usize::try_from(n).map_or(total, |n| n.min(total));
+        let (node, edge) = (
+            clamp(first_node, c.nodes.len()),
+            clamp(first_edge, c.edges.len()),
+        );
+        // Past the nodes held, no edge either: a page never holds an edge
+        // whose ends the client may lack.
+        let beyond = node < usize::try_from(first_node).unwrap_or(usize::MAX)
+            || edge < usize::try_from(first_edge).unwrap_or(usize::MAX);
         let node_end = c.nodes.len().min(node + MAX_DELTA_NODES);
-        let edge_end = edge
-            + c.edges[edge..]
+        let edge_end = if beyond {
+            edge
+        } else {
+            edge + c.edges[edge..]
                 .iter()
                 .take(MAX_DELTA_EDGES)
                 .take_while(|[a, b]| (*a.max(b) as usize) < node_end)
-                .count();
-        Ok(RoadmapPage {
+                .count()
+        };
+        let node_end = if beyond { node } else { node_end };
+        RoadmapPage {
             generation: c.generation,
             delta_seq: c.delta_seq,
             nodes_total: c.nodes.len() as u64,
@@ -132,7 +124,7 @@ impl Published {
                 .map(|&s| waypoint_source(s))
                 .collect(),
             edges: c.edges[edge..edge_end].to_vec(),
-        })
+        }
     }
 }
 
@@ -171,7 +163,7 @@ mod tests {
         chain(&published, 1000);
         let (mut nodes, mut edges, mut pages) = (0u64, 0u64, 0);
         loop {
-            let p = published.page(nodes, edges).unwrap();
+            let p = published.page(nodes, edges);
             assert_eq!((p.nodes_total, p.edges_total), (1000, 999));
             assert_eq!(p.delta_seq, Some(1));
             assert!(p.nodes.len() <= MAX_DELTA_NODES && p.edges.len() <= MAX_DELTA_EDGES);
@@ -188,20 +180,18 @@ mod tests {
     }
 
     #[test]
-    fn a_page_past_what_was_carried_is_refused_and_a_new_generation_is_empty() {
+    fn a_page_past_what_was_carried_is_empty_and_a_new_generation_too() {
         let published = Published::default();
         chain(&published, 10);
-        assert_eq!(
-            published.page(11, 0),
-            Err(PageError::NoSuchNode { total: 10 })
-        );
-        assert_eq!(
-            published.page(0, 10),
-            Err(PageError::NoSuchEdge { total: 9 })
-        );
-        assert_eq!(published.page(10, 9).unwrap().nodes.len(), 0);
+        for (n, e) in [(11, 0), (0, 10), (10, 9), (u64::MAX, u64::MAX)] {
+            let p = published.page(n, e);
+            assert!(p.nodes.is_empty() && p.edges.is_empty(), "{n} {e}: {p:?}");
+            assert_eq!((p.nodes_total, p.edges_total, p.generation), (10, 9, 0));
+        }
         assert_eq!(published.begin_generation(), 1);
-        let p = published.page(0, 0).unwrap();
+        // A client of generation 0 holding 10 nodes asks on: the page says
+        // generation 1.
+        let p = published.page(10, 9);
         assert_eq!((p.generation, p.nodes_total, p.delta_seq), (1, 0, None));
     }
 
@@ -217,7 +207,7 @@ mod tests {
             sources: &[NodeSource::Random],
             edges: &[],
         });
-        let p = published.page(0, 0).unwrap();
+        let p = published.page(0, 0);
         assert_eq!((p.nodes_total, p.delta_seq), (10, Some(1)));
     }
 }

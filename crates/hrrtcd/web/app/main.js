@@ -66,7 +66,7 @@ async function catchUp() {
       if (p.nodes.length === 0 && p.edges.length === 0) break;
     }
   } catch (e) {
-    if (e.code !== 'invalid_param') page.errors.push(String(e));
+    page.errors.push(String(e));
   }
   catching = null;
 }

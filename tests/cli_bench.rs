@@ -182,3 +182,67 @@ fn realtime_smoke_runs_the_daemon_and_the_arm_and_leaves_out_what_they_cannot_ru
     assert!(rows.iter().any(|r| r.contains(",true,")), "{csv}");
     assert!(out_dir.join("smoke_realtime.log").exists());
 }
+
+#[test]
+fn merged_shards_give_the_table_a_whole_run_gives() {
+    let base = std::env::temp_dir().join(format!("hrrtc-bench-shards-{}", std::process::id()));
+    let (whole, parts, merged) = (base.join("whole"), base.join("parts"), base.join("merged"));
+    let options = ["--table", "smoke", "--seeds", "2", "--cap", "40"];
+    let ok = |out: std::process::Output| {
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    ok(hrrtc_bench(&options, &whole));
+    // Three shards of six runs, the last given more jobs than it has runs.
+    for (k, jobs) in [("1/3", "1"), ("2/3", "2"), ("3/3", "4")] {
+        let mut args = options.to_vec();
+        args.extend(["--shard", k, "--jobs", jobs]);
+        ok(hrrtc_bench(&args, &parts));
+    }
+    let files: Vec<std::path::PathBuf> = (1..=3)
+        .map(|k| parts.join(format!("smoke_shard{k}of3.runs.json")))
+        .collect();
+    for k in 1..=3 {
+        let csv = std::fs::read_to_string(parts.join(format!("smoke_shard{k}of3.csv"))).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 2, "two runs in shard {k}");
+    }
+    let merge = |files: &[std::path::PathBuf]| {
+        Command::new(env!("CARGO_BIN_EXE_hrrtc"))
+            .args(["bench", "merge", "--out"])
+            .arg(&merged)
+            .args(files)
+            .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
+            .output()
+            .expect("the hrrtc binary runs")
+    };
+    // A missing shard is refused, by name.
+    let short = merge(&files[..2]);
+    assert_eq!(short.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&short.stderr).contains("missing shards: 3/3"));
+    ok(merge(&files));
+    let read = |dir: &Path, file: &str| std::fs::read_to_string(dir.join(file)).unwrap();
+    assert_eq!(
+        runs_without_cpu(&read(&merged, "smoke.csv")),
+        runs_without_cpu(&read(&whole, "smoke.csv"))
+    );
+    // The printed table: the same but for the CPU column, the machine's.
+    let table = |dir: &Path| -> Vec<String> {
+        let text = read(dir, "smoke.md");
+        let header = text.lines().find(|l| l.contains("CPU (s)")).unwrap();
+        let col = header.split('|').position(|c| c.contains("CPU")).unwrap();
+        text.lines()
+            .map(|l| {
+                let mut cells: Vec<&str> = l.split('|').collect();
+                if l.starts_with('|') && cells.len() > col {
+                    cells.remove(col);
+                }
+                cells.join("|")
+            })
+            .collect()
+    };
+    assert_eq!(table(&merged), table(&whole));
+}

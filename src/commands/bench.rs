@@ -10,6 +10,10 @@
 //! instead, one at a time (each run takes the planner's core and the arm's):
 //! the planner daemon and the virtual arm over loopback, as `hrrtc demo`
 //! runs them (`experiments::realtime`).
+//!
+//! On a cluster, `--shard K/N` runs one deterministic part of a table (the
+//! (row, seed) runs numbered K−1, K−1+N, ...), and `hrrtc bench merge`
+//! joins the shards' `.runs.json` files into the table ([`shard`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -26,10 +30,16 @@ use crate::experiments::realtime;
 use crate::experiments::report;
 use crate::experiments::scenarios::{rows, with_person, Row, Table, Who};
 
+mod shard;
+pub use shard::Shard;
+
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct Args {
-    #[arg(long, value_enum)]
-    table: Table,
+    #[command(subcommand)]
+    merge: Option<shard::MergeCommand>,
+    #[arg(long, value_enum, required = true)]
+    table: Option<Table>,
     /// Seeds per row (seeds 1..=N).
     #[arg(long, default_value_t = 10)]
     seeds: u64,
@@ -73,9 +83,24 @@ pub struct Args {
     /// person in place of the oracle (files get a `_person` suffix).
     #[arg(long, value_enum, default_value_t = Who::Table)]
     operator: Who,
+    /// Run only part K of N of the table (K in 1..=N): the (row, seed) runs
+    /// K−1, K−1+N, ... in table order. Files get a `_shardKofN` suffix;
+    /// `hrrtc bench merge` joins the parts' `.runs.json` into the table.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+}
+
+impl Args {
+    fn table(&self) -> Table {
+        // clap requires --table unless `merge` is given, which runs apart.
+        self.table.expect("--table is required")
+    }
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    if let Some(shard::MergeCommand::Merge(m)) = args.merge {
+        return shard::merge(&m);
+    }
     let (seeds, cap) = seeds_and_cap(&args)?;
     let table = select_rows(&args)?;
     let (name, title) = name_and_title(&args, seeds, cap);
@@ -89,6 +114,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let results = run_table(&args, &table, &scenes, seeds, cap, &partial)?;
     let total = started.elapsed().as_secs_f64();
     write_table(&args, &table, &results, &name, &title, cap, total)?;
+    shard::write_runs(
+        &args,
+        &table,
+        &results,
+        total,
+        &args.out.join(format!("{name}.runs.json")),
+    )?;
     // The whole table is written: the partial file has served.
     let _ = std::fs::remove_file(&partial);
     eprintln!(
@@ -114,7 +146,7 @@ fn seeds_and_cap(args: &Args) -> anyhow::Result<(u64, f64)> {
 /// The table's rows with the person in the oracle's place if asked, less
 /// the rows `--alpha`, `--rows` and `--realtime` leave out.
 fn select_rows(args: &Args) -> anyhow::Result<Vec<Row>> {
-    let mut table = rows(args.table);
+    let mut table = rows(args.table());
     if args.operator == Who::Person {
         table = with_person(table);
     }
@@ -169,14 +201,17 @@ fn file_stem(table: Table) -> &'static str {
 /// table measures, so no run overwrites another's) and the printed title.
 fn name_and_title(args: &Args, seeds: u64, cap: f64) -> (String, String) {
     let mut table_name = match args.operator {
-        Who::Table => file_stem(args.table).to_string(),
-        Who::Person => format!("{}_person", file_stem(args.table)),
+        Who::Table => file_stem(args.table()).to_string(),
+        Who::Person => format!("{}_person", file_stem(args.table())),
     };
     if !args.rows.is_empty() {
         table_name += "_rows";
     }
     if !args.only_seeds.is_empty() {
         table_name += "_seeds";
+    }
+    if let Some(s) = args.shard {
+        table_name += &format!("_shard{}of{}", s.k, s.n);
     }
     if args.realtime {
         let name = format!("{table_name}_realtime");
@@ -240,10 +275,7 @@ fn run_table(
     partial: &Path,
 ) -> anyhow::Result<Runs> {
     let jobs_at_once = if args.realtime { 1 } else { args.jobs.max(1) };
-    let jobs: Vec<(usize, u64)> = (0..table.len())
-        .flat_map(|i| (1..=seeds).map(move |s| (i, s)))
-        .filter(|(_, s)| args.only_seeds.is_empty() || args.only_seeds.contains(s))
-        .collect();
+    let jobs = shard::jobs(table.len(), seeds, &args.only_seeds, args.shard);
     let next = AtomicUsize::new(0);
     let results: Mutex<Runs> = Mutex::new(vec![Vec::new(); table.len()]);
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
@@ -352,7 +384,7 @@ fn write_table(
         &report::ompl_log(&format!("hrrtc {name}"), table, results, cap, total),
     )?;
     report::write(&file(".md"), &report::table(title, table, &summaries, cap))?;
-    if matches!(args.table, Table::One | Table::Three) {
+    if matches!(args.table(), Table::One | Table::Three) {
         let scene = table[0].scene;
         for (suffix, what, time) in [("_time.svg", "time", true), ("_nodes.svg", "nodes", false)] {
             report::write(

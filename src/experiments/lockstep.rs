@@ -113,7 +113,7 @@ pub struct RunConfig {
     pub iterations_per_tick: u32,
 }
 
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     pub solved: bool,
     /// Virtual (operator) time until solved, or the cap (s).
@@ -153,7 +153,7 @@ pub struct RunResult {
 
 /// What the planner did inside one passage (the part's reference point in
 /// the opening's box).
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PassageTally {
     /// Operator nodes of the final roadmap inside the passage.
     pub operator_nodes: usize,

@@ -87,7 +87,7 @@ fn a_client_that_drops_deltas_catches_up_from_pages_and_a_late_one_gets_everythi
         assert!(Instant::now() < until, "not solved and caught up in time");
         if let Some(Event::Roadmap(d)) = common::next_event(&watch) {
             seen += 1;
-            if seen % 3 != 0 && !copy.apply(&d) {
+            if !seen.is_multiple_of(3) && !copy.apply(&d) {
                 copy.catch_up(&mut control);
             }
         }
@@ -95,8 +95,9 @@ fn a_client_that_drops_deltas_catches_up_from_pages_and_a_late_one_gets_everythi
         if s.solved && copy.nodes == s.nodes && copy.edges.len() as u64 == s.edges {
             break s;
         }
-        if s.solved && seen % 3 == 0 {
-            // The deltas may have stopped: catch up by pages alone.
+        if s.solved {
+            // Planning stopped and the last delta may have been dropped:
+            // pages until the totals are the status's (PROTOCOL.md §9).
             copy.catch_up(&mut control);
         }
     };

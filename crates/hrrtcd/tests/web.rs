@@ -282,8 +282,12 @@ fn hostile_websocket_input_is_refused_and_counted_and_planning_goes_on() {
     )
     .clients
         == 0));
-    let clients: Vec<Ws> = (0..hrrtcd::web::MAX_CLIENTS).map(|_| ws(web)).collect();
-    let extra = TcpStream::connect(web).unwrap();
+    // (From two hosts: one address holds at most half the places.)
+    let clients: Vec<Ws> = (0..hrrtcd::web::MAX_CLIENTS)
+        .map(|i| ws_from([127, 0, 0, 5 + (i % 2) as u8], web))
+        .collect();
+    // A newcomer finds every holder speaking lately (they just came).
+    let extra = connect_from([127, 0, 0, 7], web).unwrap();
     assert!(tungstenite::client(format!("ws://{web}/ws"), extra).is_err());
     drop(clients);
 
@@ -302,7 +306,7 @@ fn clients_that_never_read_lose_messages_not_the_daemons_memory() {
     let (d, web) = daemon(Some("narrow_tunnels"), true, Some(60_000));
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &d.endpoints().control);
-    let stalled: Vec<Ws> = (0..8).map(|_| ws(web)).collect();
+    let stalled: Vec<Ws> = (0..8).map(|_| ws_from([127, 0, 0, 8], web)).collect();
     assert!(wait_until(Duration::from_secs(60), || control
         .status()
         .roadmap_full));
@@ -389,6 +393,13 @@ fn connect_from(source: [u8; 4], web: SocketAddr) -> std::io::Result<TcpStream> 
     stream.set_nonblocking(false)?;
     stream.set_read_timeout(Some(Duration::from_secs(5)))?;
     Ok(stream)
+}
+
+/// A WebSocket client from the loopback address `source`.
+fn ws_from(source: [u8; 4], web: SocketAddr) -> Ws {
+    let stream = connect_from(source, web).unwrap();
+    let (ws, _) = tungstenite::client(format!("ws://{web}/ws"), stream).expect("handshake");
+    ws
 }
 
 /// A WebSocket from `source` that, once open, says nothing; `None` when

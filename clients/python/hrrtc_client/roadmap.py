@@ -22,6 +22,8 @@ class Roadmap:
         self.edges: List[Tuple[int, int]] = []
         self.gaps = 0
         self.pages = 0
+        # The last delta's seq: one below it means the daemon restarted.
+        self.last_seq: Optional[int] = None
 
     def clear(self, generation: Optional[int]) -> None:
         self.generation = generation
@@ -59,7 +61,11 @@ class Roadmap:
                 return page
 
     def on_delta(self, delta: RoadmapDelta, control) -> None:
-        """Takes a delta, catching up by pages when it does not join on."""
+        """Takes a delta, catching up by pages when it does not join on. A
+        `seq` below the last one taken is a restarted daemon: from 0."""
+        if self.last_seq is not None and delta.seq < self.last_seq:
+            self.clear(None)
+        self.last_seq = delta.seq
         if not self.take(delta):
             self.catch_up(control)
             self.take(delta)

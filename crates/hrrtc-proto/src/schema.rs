@@ -59,6 +59,21 @@ pub fn document() -> Value {
         .take_definitions(true)
         .into_iter()
         .collect::<Map<_, _>>();
+    // An older daemon's status without `adaptive` drew with the paper's
+    // spread and the set α, which no constant default can say.
+    if let Some(Value::Object(adaptive)) = defs
+        .get_mut("Status")
+        .and_then(|s| s.pointer_mut("/properties/adaptive"))
+    {
+        adaptive.remove("default");
+        adaptive.insert(
+            "description".into(),
+            json!(
+                "The adaptive contact sampling now. Absent from older daemons: read it as \
+                `{spread_scale: 1, alpha: <the status's alpha>, operator_stuck: false}`."
+            ),
+        );
+    }
     defs.extend(messages);
     let topics: Map<String, Value> = TOPICS
         .iter()

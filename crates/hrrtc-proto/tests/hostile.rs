@@ -817,7 +817,7 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
         seq: u64::MAX,
         generation: u64::MAX,
         first_node: first,
-        first_edge: u64::MAX - MAX_DELTA_EDGES as u64,
+        first_edge: Some(u64::MAX - MAX_DELTA_EDGES as u64),
         nodes: vec![far; MAX_DELTA_NODES],
         edges: (0..MAX_DELTA_EDGES as u64)
             .map(|i| [first + i % 256, first + (i + 1) % 256])
@@ -832,7 +832,7 @@ fn the_largest_messages_hrrtc_may_send_fit_the_frame_limit() {
         nodes_total: u64::MAX,
         edges_total: u64::MAX,
         first_node: delta.first_node,
-        first_edge: delta.first_edge,
+        first_edge: delta.first_edge.unwrap_or(0),
         nodes: delta.nodes.clone(),
         sources: delta.sources.clone(),
         edges: delta.edges.clone(),

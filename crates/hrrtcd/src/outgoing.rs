@@ -14,7 +14,7 @@ pub enum Outgoing {
         seq: u64,
         generation: u64,
         first_node: u64,
-        first_edge: u64,
+        first_edge: Option<u64>,
         nodes: Vec<Config>,
         edges: Vec<[u64; 2]>,
         sources: Vec<WaypointSource>,

@@ -34,13 +34,14 @@ impl Copy {
                 ..Copy::default()
             };
         }
-        if d.first_node > self.nodes || d.first_edge > self.edges.len() as u64 {
+        let first_edge = d.first_edge.expect("hrrtcd sends first_edge");
+        if d.first_node > self.nodes || first_edge > self.edges.len() as u64 {
             self.gaps += 1;
             return false;
         }
         let end = d.first_node + d.nodes.len() as u64;
         self.nodes = self.nodes.max(end);
-        let skip = self.edges.len() as u64 - d.first_edge;
+        let skip = self.edges.len() as u64 - first_edge;
         self.edges.extend(d.edges.iter().skip(skip as usize));
         true
     }
@@ -161,7 +162,7 @@ fn a_reset_starts_a_new_generation_that_every_message_shows() {
     let now = control.status().generation;
     assert!(now > before, "{before} then {now}");
     assert!(delta.generation > before && delta.generation <= now);
-    assert_eq!((delta.first_node, delta.first_edge), (0, 0));
+    assert_eq!((delta.first_node, delta.first_edge), (0, Some(0)));
     assert_eq!(scene_generation(&mut control), now);
     let p = page(&mut control, 0, 0);
     assert_eq!((p.generation, p.nodes_total, p.edges_total), (now, 0, 0));

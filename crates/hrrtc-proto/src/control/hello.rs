@@ -14,7 +14,8 @@ pub struct HelloInfo {
     pub protocol: u16,
     /// The daemon's name and version, e.g. `"hrrtcd 0.1.0"`.
     pub server: String,
-    /// The loaded scene's name, `None` before any `load_scene`.
+    /// The loaded scene's name (the scene file's `name`), `None` while no
+    /// scene is loaded.
     pub scene: Option<String>,
 }
 

@@ -11,7 +11,8 @@ use crate::validate::{self as check, invalid, Invalid, Problem};
 /// Planner parameters for `set_params`; an absent (or nil) one is unchanged.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Params {
-    /// The share of random samples outside contact, in [0, 1] (paper: α).
+    /// α, in [0, 1]: the share of machine (random) iterations, in contact
+    /// too (paper, algorithm 2; PROTOCOL.md section 7, α in practice).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alpha: Option<f64>,
     /// Ellipse area per newton of operator force (m²/N, > 0).

@@ -17,9 +17,9 @@ use crate::validate::{self as check, invalid, Invalid, Problem};
 
 /// New roadmap nodes and edges, for a front end to draw the tree.
 ///
-/// Nodes are numbered in the order the daemon added them, from 0; a delta
-/// with `first_node` 0 begins a new roadmap (after `reset` or `load_scene`),
-/// and whatever was drawn before is to be discarded.
+/// Nodes and edges are numbered in the order the daemon added them, from
+/// 0; a delta of a new `generation` begins a new roadmap (after `reset` or
+/// `load_scene`), and whatever was drawn before is to be discarded.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RoadmapDelta {
     /// One more than the previous delta's (the first delta the daemon
@@ -33,9 +33,10 @@ pub struct RoadmapDelta {
     /// The number of the first node in `nodes`.
     pub first_node: u64,
     /// The number of the first edge in `edges`, in the order the roadmap
-    /// made them. Absent from older daemons' deltas.
-    #[serde(default)]
-    pub first_edge: u64,
+    /// made them. Absent (`None`) from older daemons' deltas: take their
+    /// edges whole.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_edge: Option<u64>,
     /// The new nodes' configurations, numbered from `first_node` on.
     pub nodes: Vec<Pose>,
     /// New undirected edges, as pairs of node numbers; either end may be a
@@ -87,9 +88,9 @@ plain_message!(RoadmapDelta, "roadmap delta", validate_roadmap_delta);
 
 /// One page of the roadmap as the deltas have carried it so far: the result
 /// of `get_roadmap`. A client that missed deltas (one starts past the nodes
-/// or edges it holds) asks for pages from where it stands until it holds
-/// `nodes_total` nodes and `edges_total` edges, then follows the deltas
-/// after `delta_seq` (PROTOCOL.md section 9).
+/// or edges it holds) asks for pages from where it stands until a page
+/// comes back empty (it then holds `nodes_total` and `edges_total`), then
+/// follows the deltas (PROTOCOL.md section 9).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RoadmapPage {
     /// The roadmap generation the page belongs to; a page of another

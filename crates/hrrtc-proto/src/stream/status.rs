@@ -32,7 +32,8 @@ pub struct Status {
     pub components: u64,
     /// Collision checks, configurations and edge steps together.
     pub collision_checks: u64,
-    /// The share of random samples outside contact, in [0, 1].
+    /// α, in [0, 1]: the share of machine (random) iterations, in contact
+    /// too (PROTOCOL.md section 7, α in practice).
     pub alpha: f64,
     /// Whether start and goal are connected.
     pub solved: bool,
@@ -88,7 +89,8 @@ pub struct Status {
 pub struct Adaptive {
     /// In (0, 1]: 1 is the paper's spread.
     pub spread_scale: f64,
-    /// In [0, 1].
+    /// In [0, 1]: the set α, or 0.5 while the operator is stuck and the
+    /// set α is below 0.5 (α = 0 stays 0).
     pub alpha: f64,
     /// The operator's device stayed within 2 cm over the last window.
     pub operator_stuck: bool,
@@ -237,7 +239,7 @@ pub struct Sources {
     #[serde(default)]
     pub projected: SourceCounts,
     /// Human-mode iterations that drew nothing, because `q_device` had not
-    /// moved by the edge-validation step since the last one drawn: only at
+    /// moved by the edge-validation step since the last one inserted: only at
     /// α = 0 (otherwise such an iteration draws a random sample).
     pub unchanged: u64,
 }
@@ -252,7 +254,8 @@ pub struct SourceCounts {
     /// Iterations whose sample added at least one node (one random
     /// iteration can add up to three `random` nodes).
     pub accepted: u64,
-    /// Samples refused (in collision, out of bounds, or not connectable).
+    /// Samples refused (in collision, out of bounds, not connectable, or
+    /// for contact samples not settled on the surface).
     pub rejected: u64,
 }
 

@@ -295,11 +295,11 @@ pub fn roadmap_delta() -> RoadmapDelta {
         seq: 41,
         generation: 3,
         first_node: 1_870,
-        first_edge: 1_898,
+        first_edge: Some(1_898),
         nodes: vec![
             Pose::new([-0.118, 0.142, 0.097], TURNED),
             Pose::new([-0.0859, 0.05, 0.0], TURNED),
-            Pose::new([-0.074, 0.061, 0.064], Pose::IDENTITY.orientation),
+            Pose::new([-0.078, 0.061, 0.064], Pose::IDENTITY.orientation),
         ],
         edges: vec![[1_870, 1_412], [1_871, 1_870], [1_872, 1_871]],
         sources: vec![
@@ -323,7 +323,7 @@ pub fn path() -> Path {
         sources: vec![
             WaypointSource::Start,
             WaypointSource::Operator,
-            WaypointSource::Contact,
+            WaypointSource::Random,
             WaypointSource::Goal,
         ],
     };
@@ -533,9 +533,9 @@ pub fn roadmap_page() -> RoadmapPage {
         generation: d.generation,
         delta_seq: Some(d.seq),
         nodes_total: d.first_node + d.nodes.len() as u64,
-        edges_total: d.first_edge + d.edges.len() as u64,
+        edges_total: d.first_edge.unwrap_or(0) + d.edges.len() as u64,
         first_node: d.first_node,
-        first_edge: d.first_edge,
+        first_edge: d.first_edge.unwrap_or(0),
         nodes: d.nodes,
         sources: d.sources,
         edges: d.edges,

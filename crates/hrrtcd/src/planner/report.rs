@@ -128,7 +128,7 @@ impl PlannerThread {
             seq,
             generation: published.generation(),
             first_node: first_node as u64,
-            first_edge: first_edge as u64,
+            first_edge: Some(first_edge as u64),
             nodes: nodes.to_vec(),
             sources: sources.iter().map(|&n| waypoint_source(n)).collect(),
             edges: edges.to_vec(),

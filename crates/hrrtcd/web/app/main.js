@@ -76,6 +76,8 @@ page.deltas = { received: 0, first: null, last: null };
 
 function onRoadmap(delta) {
   const d = page.deltas;
+  // A seq below the last one: the daemon restarted, its roadmap is new.
+  if (d.last !== null && delta.seq < d.last) roadmap.clear(null);
   d.received++;
   if (d.first === null) d.first = delta.seq;
   d.last = delta.seq;

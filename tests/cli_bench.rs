@@ -210,21 +210,26 @@ fn merged_shards_give_the_table_a_whole_run_gives() {
         let csv = std::fs::read_to_string(parts.join(format!("smoke_shard{k}of3.csv"))).unwrap();
         assert_eq!(csv.lines().count(), 1 + 2, "two runs in shard {k}");
     }
-    let merge = |files: &[std::path::PathBuf]| {
+    let merge_into = |out: &Path, files: &[std::path::PathBuf]| {
         Command::new(env!("CARGO_BIN_EXE_hrrtc"))
             .args(["bench", "merge", "--out"])
-            .arg(&merged)
+            .arg(out)
             .args(files)
             .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
             .output()
             .expect("the hrrtc binary runs")
     };
+    let merge = |files: &[std::path::PathBuf]| merge_into(&merged, files);
     // A missing shard is refused, by name.
     let short = merge(&files[..2]);
     assert_eq!(short.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&short.stderr).contains("missing shards: 3/3"));
     ok(merge(&files));
+    // The merged runs are a whole table's: merged again, the same table.
+    let again = base.join("again");
+    ok(merge_into(&again, &[merged.join("smoke.runs.json")]));
     let read = |dir: &Path, file: &str| std::fs::read_to_string(dir.join(file)).unwrap();
+    assert_eq!(read(&again, "smoke.csv"), read(&merged, "smoke.csv"));
     assert_eq!(
         runs_without_cpu(&read(&merged, "smoke.csv")),
         runs_without_cpu(&read(&whole, "smoke.csv"))

@@ -88,6 +88,10 @@ pub struct Args {
     /// `hrrtc bench merge` joins the parts' `.runs.json` into the table.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// The options the table's runs were made with, as `.runs.json`
+    /// records them: this process's, or the shards' when merging.
+    #[arg(skip)]
+    command: Vec<String>,
 }
 
 impl Args {
@@ -97,10 +101,11 @@ impl Args {
     }
 }
 
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+pub fn run(mut args: Args) -> anyhow::Result<ExitCode> {
     if let Some(shard::MergeCommand::Merge(m)) = args.merge {
         return shard::merge(&m);
     }
+    args.command = shard::command();
     let (seeds, cap) = seeds_and_cap(&args)?;
     let table = select_rows(&args)?;
     let (name, title) = name_and_title(&args, seeds, cap);
@@ -114,13 +119,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let results = run_table(&args, &table, &scenes, seeds, cap, &partial)?;
     let total = started.elapsed().as_secs_f64();
     write_table(&args, &table, &results, &name, &title, cap, total)?;
-    shard::write_runs(
-        &args,
-        &table,
-        &results,
-        total,
-        &args.out.join(format!("{name}.runs.json")),
-    )?;
     // The whole table is written: the partial file has served.
     let _ = std::fs::remove_file(&partial);
     eprintln!(
@@ -361,8 +359,9 @@ fn log_run(args: &Args, (k, of): (usize, usize), row: &Row, seed: u64, r: &RunRe
     );
 }
 
-/// The table printed and written: CSV, OMPL log, Markdown, and for the α
-/// tables (I and III) the plots of time and nodes against α.
+/// The table printed and written: CSV, OMPL log, Markdown, for the α tables
+/// (I and III) the plots of time and nodes against α, and the runs at full
+/// precision for `bench merge`.
 fn write_table(
     args: &Args,
     table: &[Row],
@@ -384,6 +383,7 @@ fn write_table(
         &report::ompl_log(&format!("hrrtc {name}"), table, results, cap, total),
     )?;
     report::write(&file(".md"), &report::table(title, table, &summaries, cap))?;
+    shard::write_runs(args, table, results, total, &file(".runs.json"))?;
     if matches!(args.table(), Table::One | Table::Three) {
         let scene = table[0].scene;
         for (suffix, what, time) in [("_time.svg", "time", true), ("_nodes.svg", "nodes", false)] {

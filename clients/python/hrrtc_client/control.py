@@ -32,8 +32,18 @@ class NoReply(Exception):
     """No reply came after every retry: the daemon is down or unreachable."""
 
 
+# Commands that change the daemon, and the longest the daemon takes to
+# answer one (its planner thread has 10 s): they are sent once, with that
+# long a wait, never resent, since a resent `reset` or `load_scene` would
+# run twice.
+CHANGING = {"load_scene", "set_params", "start", "pause", "reset", "shutdown"}
+CHANGING_TIMEOUT = 12.0
+
+
 class Control:
-    """A control client of one daemon.
+    """A control client of one daemon. Read-only requests (hello, get_*)
+    are resent after `timeout`, up to `retries` times; requests that change
+    the daemon are sent once and waited for up to 12 s.
 
     >>> c = Control("tcp://127.0.0.1:5562")
     >>> c.hello("my tool")["protocol"]
@@ -77,10 +87,13 @@ class Control:
         request_id = next(self._ids)
         payload = msgpack.packb({"v": PROTOCOL_VERSION, "id": request_id, "cmd": cmd, **args},
                                 use_bin_type=True)
-        for attempt in range(self.retries + 1):
+        changing = cmd in CHANGING
+        tries = 1 if changing else self.retries + 1
+        wait_ms = max(self.timeout_ms, int(CHANGING_TIMEOUT * 1000)) if changing else self.timeout_ms
+        for attempt in range(tries):
             s = self._socket or self._fresh()
             s.send(payload)
-            if s.poll(self.timeout_ms, zmq.POLLIN):
+            if s.poll(wait_ms, zmq.POLLIN):
                 reply = msgpack.unpackb(s.recv(), raw=False)
                 if not isinstance(reply, dict):
                     raise ProtocolError(f"{cmd}: a reply that is not a map")
@@ -90,7 +103,7 @@ class Control:
             # Lazy pirate: this socket is stuck in its send-receive cycle.
             self._fresh()
             self.resends += 1
-        raise NoReply(f"{cmd}: no reply from {self.endpoint} after {self.retries + 1} tries")
+        raise NoReply(f"{cmd}: no reply from {self.endpoint} after {tries} tries")
 
     def request(self, cmd: str, **args) -> Dict[str, Any]:
         """The result of `cmd`, or `DaemonError`."""

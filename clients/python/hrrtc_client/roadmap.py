@@ -33,7 +33,9 @@ class Roadmap:
         """Takes a RoadmapDelta or RoadmapPage; False (taking nothing) when
         it starts past what this roadmap holds: deltas were lost."""
         generation = getattr(piece, "generation", None)
-        if generation != self.generation:
+        # An older daemon's delta has no generation: node 0 begins a roadmap.
+        old_style = isinstance(piece, RoadmapDelta) and piece.first_edge is None
+        if generation != self.generation or (old_style and piece.first_node == 0):
             self.clear(generation)
         first_edge = piece.first_edge if piece.first_edge is not None else len(self.edges)
         if piece.first_node > len(self.nodes) or first_edge > len(self.edges):
@@ -53,7 +55,10 @@ class Roadmap:
         while True:
             page = control.get_roadmap(len(self.nodes), len(self.edges))
             self.pages += 1
-            if page.generation != self.generation:
+            # A reset came in between, or a restarted daemon holds less than
+            # this roadmap (which never shrinks within a generation).
+            shrunk = page.nodes_total < len(self.nodes) or page.edges_total < len(self.edges)
+            if page.generation != self.generation or shrunk:
                 self.clear(page.generation)
                 continue
             self.take(page)
@@ -63,9 +68,18 @@ class Roadmap:
     def on_delta(self, delta: RoadmapDelta, control) -> None:
         """Takes a delta, catching up by pages when it does not join on. A
         `seq` below the last one taken is a restarted daemon: from 0."""
-        if self.last_seq is not None and delta.seq < self.last_seq:
-            self.clear(None)
+        restarted = self.last_seq is not None and delta.seq < self.last_seq
         self.last_seq = delta.seq
+        if restarted:
+            self.clear(None)
+        elif self.generation is not None and delta.generation < self.generation:
+            return  # late: the pages took this roadmap past its generation
         if not self.take(delta):
             self.catch_up(control)
             self.take(delta)
+
+    def on_status(self, status, control) -> None:
+        """A status of another generation than this roadmap's (a reset whose
+        first, empty delta was lost): catch up, which starts again."""
+        if self.generation is not None and status.generation != self.generation:
+            self.catch_up(control)

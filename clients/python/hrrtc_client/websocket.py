@@ -27,6 +27,8 @@ from .messages import PROTOCOL_VERSION
 
 _GUID = "258EAFA5-E914-47DA-95CA-C5AB0DC85B11"
 MAX_MESSAGE = 64 * 1024 + 64
+# Seconds between the heartbeats of a client that only listens.
+HEARTBEAT = 2.0
 
 
 class GatewayError(Exception):
@@ -38,8 +40,13 @@ class Gateway:
         self.sock = socket.create_connection((host, port), timeout=timeout)
         self.timeout = timeout
         self._buffer = b""
+        self._fragments = []
         self._ids = itertools.count(1)
         self.pending = []
+        # The gateway closes a client silent too long (section 15): one
+        # that only listens says something every HEARTBEAT seconds.
+        self._last_sent = time.monotonic()
+        self._heartbeats = set()
         key = base64.b64encode(os.urandom(16)).decode()
         path = "/ws" if streams else "/ws?streams=none"
         # No Origin: a program, not a page (section 15).
@@ -53,15 +60,6 @@ class Gateway:
         want = base64.b64encode(hashlib.sha1((key + _GUID).encode()).digest()).decode()
         if f"sec-websocket-accept: {want}".lower() not in head.lower():
             raise GatewayError("the gateway's Sec-WebSocket-Accept does not match")
-
-    def _read(self, n: int) -> bytes:
-        while len(self._buffer) < n:
-            chunk = self.sock.recv(65536)
-            if not chunk:
-                raise GatewayError("the gateway closed the connection")
-            self._buffer += chunk
-        out, self._buffer = self._buffer[:n], self._buffer[n:]
-        return out
 
     def _read_until(self, end: bytes) -> bytes:
         while end not in self._buffer:
@@ -85,6 +83,7 @@ class Gateway:
             header = struct.pack("!BBQ", 0x80 | opcode, 0x80 | 127, n)
         masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
         self.sock.sendall(header + mask + masked)
+        self._last_sent = time.monotonic()
 
     def send(self, topic: str, msg: Dict[str, Any]) -> None:
         """One message: the topic and the map (`v` added)."""
@@ -92,19 +91,38 @@ class Gateway:
             {"v": PROTOCOL_VERSION, **msg}, use_bin_type=True)
         self._frame(0x2, body)
 
+    def _fill(self, n: int) -> None:
+        """At least `n` bytes in the buffer (a timeout leaves what came)."""
+        while len(self._buffer) < n:
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise GatewayError("the gateway closed the connection")
+            self._buffer += chunk
+
+    def _frame_in(self):
+        """The next whole frame (opcode, fin, payload), taken from the buffer
+        only once all of it is in: a timeout halfway loses nothing."""
+        self._fill(2)
+        b0, b1 = self._buffer[0], self._buffer[1]
+        n, at = b1 & 0x7F, 2
+        if n == 126:
+            self._fill(4)
+            (n,) = struct.unpack("!H", self._buffer[2:4])
+            at = 4
+        elif n == 127:
+            self._fill(10)
+            (n,) = struct.unpack("!Q", self._buffer[2:10])
+            at = 10
+        if n > MAX_MESSAGE:
+            raise GatewayError(f"a frame of {n} bytes, over the protocol's limit")
+        self._fill(at + n)
+        payload, self._buffer = self._buffer[at:at + n], self._buffer[at + n:]
+        return b0 & 0x0F, bool(b0 & 0x80), payload
+
     def _message(self) -> bytes:
         """The next whole binary message (control frames handled)."""
-        parts = []
         while True:
-            b0, b1 = self._read(2)
-            fin, opcode, n = b0 & 0x80, b0 & 0x0F, b1 & 0x7F
-            if n == 126:
-                (n,) = struct.unpack("!H", self._read(2))
-            elif n == 127:
-                (n,) = struct.unpack("!Q", self._read(8))
-            if n > MAX_MESSAGE:
-                raise GatewayError(f"a frame of {n} bytes, over the protocol's limit")
-            payload = self._read(n)
+            opcode, fin, payload = self._frame_in()
             if opcode == 0x9:
                 self._frame(0xA, payload)
                 continue
@@ -112,9 +130,10 @@ class Gateway:
                 continue
             if opcode == 0x8:
                 raise GatewayError("the gateway closed the WebSocket")
-            parts.append(payload)
+            self._fragments.append(payload)
             if fin:
-                return b"".join(parts)
+                data, self._fragments = b"".join(self._fragments), []
+                return data
 
     def recv(self, timeout: float = 1.0) -> Optional[Tuple[str, Dict[str, Any]]]:
         """The next (topic, map), or None after `timeout` seconds."""
@@ -123,6 +142,10 @@ class Gateway:
         return self._next(timeout)
 
     def _next(self, timeout: float) -> Optional[Tuple[str, Dict[str, Any]]]:
+        if time.monotonic() - self._last_sent > HEARTBEAT:
+            beat = next(self._ids)
+            self._heartbeats.add(beat)
+            self.send("control", {"id": beat, "cmd": "get_status"})
         self.sock.settimeout(timeout)
         try:
             data = self._message()
@@ -135,7 +158,11 @@ class Gateway:
         values = list(unpacker)
         if len(values) != 2 or not isinstance(values[0], str):
             raise GatewayError("a message that is not a topic and a map")
-        return values[0], values[1]
+        topic, msg = values
+        if topic == "reply" and isinstance(msg, dict) and msg.get("id") in self._heartbeats:
+            self._heartbeats.discard(msg["id"])
+            return None
+        return topic, msg
 
     def request(self, cmd: str, timeout: float = 5.0, **args) -> Dict[str, Any]:
         """A control request through the gateway: its result, or

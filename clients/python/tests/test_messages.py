@@ -148,3 +148,54 @@ def test_curve_key_files_as_keygen_writes_them(tmp_path):
     (tmp_path / "bad.key").write_text('public = "short"\n')
     with pytest.raises(KeyFileError):
         read_key_file(tmp_path / "bad.key")
+
+
+class Trickle:
+    """A socket that gives `data` a few bytes at a time, timing out between
+    pieces, as a slow link does."""
+
+    def __init__(self, data, piece=3):
+        self.pieces = [data[i:i + piece] for i in range(0, len(data), piece)]
+        self.tick = 0
+
+    def recv(self, _n):
+        import socket
+        self.tick += 1
+        if self.tick % 2 == 0:
+            raise socket.timeout()
+        if not self.pieces:
+            raise socket.timeout()
+        return self.pieces.pop(0)
+
+    def settimeout(self, _t):
+        pass
+
+    def sendall(self, _b):
+        pass
+
+
+def test_the_gateway_reader_survives_timeouts_in_the_middle_of_a_frame():
+    from hrrtc_client.websocket import Gateway
+    import struct
+
+    def frame(payload, fin=True):
+        n = len(payload)
+        head = bytes([0x80 * fin | 0x2]) + (bytes([n]) if n < 126 else bytes([126]) + struct.pack("!H", n))
+        return head + payload
+
+    one = msgpack.packb("status") + msgpack.packb({"v": 2, "n": 1})
+    big = msgpack.packb("roadmap") + msgpack.packb({"v": 2, "pad": "x" * 300})
+    data = frame(one) + frame(big[:100], fin=False) + bytes([0x80, 126]) + struct.pack("!H", len(big) - 100) + big[100:]
+    gw = Gateway.__new__(Gateway)
+    gw.sock, gw.timeout, gw._buffer, gw._fragments = Trickle(data), 1.0, b"", []
+    gw.pending, gw._heartbeats = [], set()
+    import time as _time
+    gw._last_sent = _time.monotonic()
+    got = []
+    for _ in range(1000):
+        m = gw.recv(0.0)
+        if m is not None:
+            got.append(m)
+        if len(got) == 2:
+            break
+    assert got == [("status", {"v": 2, "n": 1}), ("roadmap", {"v": 2, "pad": "x" * 300})]

@@ -211,23 +211,26 @@ impl Control {
                 )),
             },
             Request::Shutdown => Ok(Response::Shutdown),
-            Request::GetScene { first } => match self.scene() {
-                None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
-                Some(c) if first > 0 && first >= c.scene.world.obstacles.len() as u64 => Err((
-                    ErrorCode::InvalidParam,
-                    format!(
-                        "first: the scene has {} obstacles, numbered from 0",
-                        c.scene.world.obstacles.len()
-                    ),
-                )),
-                // The generation read before the scene: a load in between
-                // shows as a newer generation later, never the reverse.
-                Some(c) => Ok(Response::GetScene(Box::new(scene_wire::scene_info(
-                    &c.scene,
-                    first,
-                    self.status.planner.published.generation(),
-                )))),
-            },
+            Request::GetScene { first } => {
+                // The generation read before the scene (the planner swaps
+                // the scene in, then starts the next generation): a load in
+                // between pairs the new scene with an older generation,
+                // which the client sees change later, never the reverse.
+                let generation = self.status.planner.published.generation();
+                match self.scene() {
+                    None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
+                    Some(c) if first > 0 && first >= c.scene.world.obstacles.len() as u64 => Err((
+                        ErrorCode::InvalidParam,
+                        format!(
+                            "first: the scene has {} obstacles, numbered from 0",
+                            c.scene.world.obstacles.len()
+                        ),
+                    )),
+                    Some(c) => Ok(Response::GetScene(Box::new(scene_wire::scene_info(
+                        &c.scene, first, generation,
+                    )))),
+                }
+            }
             Request::GetMesh { mesh, chunk } => match self.scene() {
                 None => Err((ErrorCode::NoScene, "no scene is loaded".into())),
                 Some(c) => scene_wire::mesh_chunk(&c.scene, mesh, chunk)

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use common::{Control, Device};
 use hrrtc_proto::{
-    Command, Contact, DeviceState, Event, Feedback, Mode, Params, Pose, Response, Shooter,
+    Command, Contact, DeviceState, Dropped, Event, Feedback, Mode, Params, Pose, Response, Shooter,
 };
 
 const LONG: Duration = Duration::from_secs(20);
@@ -163,8 +163,10 @@ fn a_device_pose_outside_the_bounds_never_becomes_a_node() {
     daemon.stop();
 }
 
-#[test]
-fn a_refused_state_is_not_missing_from_the_sequence() {
+/// A valid state until answered, then one spoilt by `spoil` (written by
+/// hand, since the publisher refuses to send it) with the next `seq`, then
+/// a valid one again: the dropped counters before and after.
+fn around_a_spoilt_state(spoil: impl Fn(&mut serde_json::Value)) -> (Dropped, Dropped) {
     let daemon = common::start(Some("wall_hole"), false);
     let e = daemon.endpoints().clone();
     let ctx = zmq::Context::new();
@@ -174,15 +176,13 @@ fn a_refused_state_is_not_missing_from_the_sequence() {
     let good = DeviceState::resting(0, 0.0, before_the_wall(0.05));
     answer(&mut device, &watch, &good);
     let before = control.status().dropped;
-    // seq n: refused (a 2 kN force, which the publisher would not encode,
-    // so written by hand); seq n + 1: valid.
     let mut bad = serde_json::to_value(DeviceState {
         seq: device.seq,
         ..good.clone()
     })
     .unwrap();
     bad["v"] = hrrtc_proto::PROTOCOL_VERSION.into();
-    bad["force"] = serde_json::json!([2000.0, 0.0, 0.0]);
+    spoil(&mut bad);
     let payload = rmp_serde::to_vec_named(&bad).unwrap();
     device
         .publisher
@@ -190,11 +190,19 @@ fn a_refused_state_is_not_missing_from_the_sequence() {
         .send_multipart([&b"device"[..], &payload], 0)
         .unwrap();
     device.seq += 1;
-    let f = answer(&mut device, &watch, &good);
+    answer(&mut device, &watch, &good);
     let after = control.status().dropped;
-    assert_eq!(after.invalid, before.invalid + 1, "{after:?}");
-    assert_eq!(after.seq_gaps, before.seq_gaps, "{after:?} after {f:?}");
     daemon.stop();
+    (before, after)
+}
+
+#[test]
+fn a_refused_state_is_not_missing_from_the_sequence() {
+    // A 2 kN force: invalid.
+    let (before, after) =
+        around_a_spoilt_state(|s| s["force"] = serde_json::json!([2000.0, 0.0, 0.0]));
+    assert_eq!(after.invalid, before.invalid + 1, "{after:?}");
+    assert_eq!(after.seq_gaps, before.seq_gaps, "{after:?}");
 }
 
 #[test]
@@ -322,33 +330,9 @@ fn after_the_solution_guiding_wins_over_contact() {
 
 #[test]
 fn a_state_of_another_version_still_moves_the_sequence_on() {
-    let daemon = common::start(Some("wall_hole"), false);
-    let e = daemon.endpoints().clone();
-    let ctx = zmq::Context::new();
-    let mut control = Control::new(&ctx, &e.control);
-    let watch = common::watcher(&ctx, &e.publish, &["feedback"]);
-    let mut device = Device::new(&ctx, &e.device);
-    let good = DeviceState::resting(0, 0.0, before_the_wall(0.05));
-    answer(&mut device, &watch, &good);
-    let before = control.status().dropped;
-    let mut old = serde_json::to_value(DeviceState {
-        seq: device.seq,
-        ..good.clone()
-    })
-    .unwrap();
-    old["v"] = 1.into();
-    let payload = rmp_serde::to_vec_named(&old).unwrap();
-    device
-        .publisher
-        .socket()
-        .send_multipart([&b"device"[..], &payload], 0)
-        .unwrap();
-    device.seq += 1;
-    answer(&mut device, &watch, &good);
-    let after = control.status().dropped;
+    let (before, after) = around_a_spoilt_state(|s| s["v"] = 1.into());
     assert_eq!(after.bad_version, before.bad_version + 1, "{after:?}");
     assert_eq!(after.seq_gaps, before.seq_gaps, "{after:?}");
-    daemon.stop();
 }
 
 #[test]

@@ -100,7 +100,7 @@ struct SavedRun {
 const FORMAT: u32 = 1;
 
 /// This process's bench options, less those that do not change the table.
-fn command() -> Vec<String> {
+pub(super) fn command() -> Vec<String> {
     let all: Vec<String> = std::env::args().collect();
     let from = all
         .iter()
@@ -146,7 +146,7 @@ pub(super) fn write_runs(
         .collect();
     let saved = RunsFile {
         format: FORMAT,
-        command: command(),
+        command: args.command.clone(),
         shard: args.shard,
         total_s,
         runs,
@@ -189,6 +189,7 @@ pub(super) fn merge(m: &MergeArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("the shards' options {command:?}"))?;
     let mut args = again.args;
     args.out = m.out.clone();
+    args.command = command.clone();
     let (seeds, cap) = seeds_and_cap(&args)?;
     let table = select_rows(&args)?;
     let (name, title) = name_and_title(&args, seeds, cap);
@@ -201,13 +202,6 @@ pub(super) fn merge(m: &MergeArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let total: f64 = parts.iter().map(|p| p.total_s).sum();
     write_table(&args, &table, &results, &name, &title, cap, total)?;
-    write_runs(
-        &args,
-        &table,
-        &results,
-        total,
-        &args.out.join(format!("{name}.runs.json")),
-    )?;
     eprintln!(
         "merged {} shards into {}/{name}.{{csv,log,md}}",
         parts.len(),
@@ -239,7 +233,7 @@ fn check_parts(parts: &[RunsFile], files: &[PathBuf]) -> anyhow::Result<()> {
     };
     let mut seen = vec![false; n];
     for (p, f) in parts.iter().zip(files) {
-        let Some(s) = p.shard.filter(|s| s.n == n) else {
+        let Some(s) = p.shard.filter(|s| s.n == n && (1..=n).contains(&s.k)) else {
             bail!("{}: not one of {n} shards", f.display());
         };
         if std::mem::replace(&mut seen[s.k - 1], true) {

@@ -18,6 +18,7 @@ use tokio_tungstenite::tungstenite::handshake::server::{ErrorResponse, Request, 
 use tokio_tungstenite::tungstenite::http::StatusCode;
 use tokio_tungstenite::tungstenite::Error;
 
+use super::places::Reservation;
 use super::replay::Replay;
 use super::{assets, session, Counters, Hub, MAX_CONNECTIONS, SEND_TIMEOUT};
 use crate::shutdown::Shutdown;
@@ -299,7 +300,7 @@ async fn upgrade(
         .map_or(IpAddr::from([0, 0, 0, 0]), |a| a.ip());
     let mut place = match refusal {
         Some(_) => None,
-        None => take_place(&hub, peer).await,
+        None => take_place(&hub, id, peer).await,
     };
     // Whether the rules refused (and counted) it, so that a refusal whose
     // answer then times out is not counted twice.
@@ -330,8 +331,10 @@ async fn upgrade(
             return;
         }
     };
-    let Some(place) = place.take() else { return };
-    session::run(ws, hub, id, peer, streams, place).await;
+    let Some((permit, reservation)) = place.take() else {
+        return;
+    };
+    session::run(ws, hub, id, streams, permit, reservation).await;
 }
 
 /// How long a newcomer waits for the place of the client it closed.
@@ -339,22 +342,27 @@ const EVICTION_WAIT: Duration = Duration::from_secs(1);
 
 /// A WebSocket place: a free one, else the one of the client silent
 /// longest (never the driver's), once it has closed; `None` when `peer`
-/// already holds its share, or every holder spoke lately.
-async fn take_place(hub: &Hub, peer: IpAddr) -> Option<OwnedSemaphorePermit> {
-    if hub.holders.address_full(peer) {
-        return None;
-    }
+/// already holds its share, or every holder spoke lately. The client counts
+/// against its address from now on (the reservation), so upgrades that
+/// arrive together cannot pass the per-address cap.
+async fn take_place(
+    hub: &Arc<Hub>,
+    id: u64,
+    peer: IpAddr,
+) -> Option<(OwnedSemaphorePermit, Reservation)> {
+    let reservation = Reservation::take(hub, id, peer)?;
     if let Ok(p) = hub.places.clone().try_acquire_owned() {
-        return Some(p);
+        return Some((p, reservation));
     }
     let driver = crate::latest::lock(&hub.driver).map(|(id, _)| id);
     if !hub.holders.evict_for_newcomer(driver, Instant::now()) {
         return None;
     }
-    tokio::time::timeout(EVICTION_WAIT, hub.places.clone().acquire_owned())
+    let permit = tokio::time::timeout(EVICTION_WAIT, hub.places.clone().acquire_owned())
         .await
         .ok()
-        .and_then(Result::ok)
+        .and_then(Result::ok)?;
+    Some((permit, reservation))
 }
 
 /// Browsers always send Origin; a program that sends none is no page.

@@ -9,6 +9,7 @@
 //! every [`HEARTBEAT`](super::HEARTBEAT) (PROTOCOL.md section 15).
 
 use std::net::IpAddr;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -31,6 +32,8 @@ pub struct Holder {
     heard: Mutex<Instant>,
     /// Fired to close the client for a newcomer.
     pub evicted: Notify,
+    /// Chosen to go: no second newcomer picks it.
+    going: AtomicBool,
 }
 
 impl Holder {
@@ -40,6 +43,7 @@ impl Holder {
             peer,
             heard: Mutex::new(Instant::now()),
             evicted: Notify::new(),
+            going: AtomicBool::new(false),
         }
     }
 
@@ -53,22 +57,25 @@ impl Holder {
     }
 }
 
-/// Every client holding a place.
+/// Every client holding a place, or in its handshake for one.
 #[derive(Default)]
 pub struct Places(Mutex<Vec<Arc<Holder>>>);
 
 impl Places {
-    pub fn join(&self, holder: Arc<Holder>) {
-        lock(&self.0).push(holder);
+    /// Counts `holder` against its address, unless that address already
+    /// holds [`PER_ADDRESS`] places: checked and counted under one lock, so
+    /// upgrades that arrive together cannot pass the cap.
+    pub fn join(&self, holder: Arc<Holder>) -> bool {
+        let mut holders = lock(&self.0);
+        if holders.iter().filter(|h| h.peer == holder.peer).count() >= PER_ADDRESS {
+            return false;
+        }
+        holders.push(holder);
+        true
     }
 
     pub fn leave(&self, id: u64) {
         lock(&self.0).retain(|h| h.id != id);
-    }
-
-    /// Whether `peer` already holds [`PER_ADDRESS`] places.
-    pub fn address_full(&self, peer: IpAddr) -> bool {
-        lock(&self.0).iter().filter(|h| h.peer == peer).count() >= PER_ADDRESS
     }
 
     /// Closes the client silent longest, if one has been silent at least
@@ -77,11 +84,12 @@ impl Places {
         let holders = lock(&self.0);
         let silent = holders
             .iter()
-            .filter(|h| Some(h.id) != driver)
+            .filter(|h| Some(h.id) != driver && !h.going.load(Ordering::Relaxed))
             .filter(|h| now.saturating_duration_since(h.last_heard()) >= EVICTABLE_AFTER)
             .min_by_key(|h| h.last_heard());
         match silent {
             Some(h) => {
+                h.going.store(true, Ordering::Relaxed);
                 tracing::info!(
                     client = h.id,
                     "web client silent longest: closed for a newcomer"
@@ -93,6 +101,30 @@ impl Places {
             }
             None => false,
         }
+    }
+}
+
+/// A client's count against the places, from before its handshake until
+/// its session ends, however either ends.
+pub struct Reservation {
+    places: Arc<super::Hub>,
+    pub holder: Arc<Holder>,
+}
+
+impl Reservation {
+    /// Counts client `id` from `peer`, if its address has room.
+    pub fn take(hub: &Arc<super::Hub>, id: u64, peer: IpAddr) -> Option<Reservation> {
+        let holder = Arc::new(Holder::new(id, peer));
+        hub.holders.join(holder.clone()).then(|| Reservation {
+            places: hub.clone(),
+            holder,
+        })
+    }
+}
+
+impl Drop for Reservation {
+    fn drop(&mut self) {
+        self.places.holders.leave(self.holder.id);
     }
 }
 
@@ -110,7 +142,7 @@ mod tests {
             Arc::new(Holder::new(3, here)),
         );
         for h in [&a, &b, &c] {
-            places.join(h.clone());
+            assert!(places.join(h.clone()));
         }
         let now = Instant::now();
         // Nobody silent long enough.
@@ -131,6 +163,11 @@ mod tests {
                     .is_ok()
             });
         assert!(fired, "3 was not told to go");
+        // A second newcomer does not pick 3 again: it picks 2, silent next
+        // longest, and then nobody is left to pick.
+        assert!(places.evict_for_newcomer(Some(1), later));
+        assert!(b.going.load(Ordering::Relaxed));
+        assert!(!places.evict_for_newcomer(Some(1), later));
         places.leave(3);
         places.leave(2);
         // Only the driver is left: nobody goes.
@@ -142,12 +179,11 @@ mod tests {
         let places = Places::default();
         let (one, two) = (IpAddr::from([127, 0, 0, 2]), IpAddr::from([127, 0, 0, 3]));
         for id in 0..PER_ADDRESS as u64 {
-            assert!(!places.address_full(one));
-            places.join(Arc::new(Holder::new(id, one)));
+            assert!(places.join(Arc::new(Holder::new(id, one))));
         }
-        assert!(places.address_full(one));
-        assert!(!places.address_full(two));
+        assert!(!places.join(Arc::new(Holder::new(99, one))));
+        assert!(places.join(Arc::new(Holder::new(100, two))));
         places.leave(0);
-        assert!(!places.address_full(one));
+        assert!(places.join(Arc::new(Holder::new(101, one))));
     }
 }

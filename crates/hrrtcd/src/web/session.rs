@@ -22,7 +22,7 @@ use tokio_tungstenite::WebSocketStream;
 use super::bridge::ControlRequest;
 use super::envelope::unwrap;
 use super::mailbox::Mailbox;
-use super::places::{Holder, IDLE_TIMEOUT};
+use super::places::{Reservation, IDLE_TIMEOUT};
 use super::replay::Replay;
 use super::{Counters, Hub, FLUSH_EVERY, MAX_INBOUND, SEND_TIMEOUT};
 
@@ -36,12 +36,12 @@ struct Place {
     hub: Arc<Hub>,
     id: u64,
     _permit: OwnedSemaphorePermit,
+    _reservation: Reservation,
 }
 
 impl Drop for Place {
     fn drop(&mut self) {
         crate::latest::lock(&self.hub.mailboxes).retain(|m| m.id != self.id);
-        self.hub.holders.leave(self.id);
         self.hub
             .counters
             .clients
@@ -69,9 +69,9 @@ pub async fn run(
     ws: WebSocketStream<Replay>,
     hub: Arc<Hub>,
     id: u64,
-    peer: std::net::IpAddr,
     streams: bool,
     permit: OwnedSemaphorePermit,
+    reservation: Reservation,
 ) {
     let mailbox = Arc::new(Mailbox::new(id, hub.counters.clone()));
     Counters::add(&hub.counters.accepted);
@@ -79,12 +79,12 @@ pub async fn run(
     if streams {
         crate::latest::lock(&hub.mailboxes).push(mailbox.clone());
     }
-    let holder = Arc::new(Holder::new(id, peer));
-    hub.holders.join(holder.clone());
+    let holder = reservation.holder.clone();
     let _place = Place {
         hub: hub.clone(),
         id,
         _permit: permit,
+        _reservation: reservation,
     };
     tracing::debug!(client = id, streams, "web client connected");
 

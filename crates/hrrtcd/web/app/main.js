@@ -56,8 +56,11 @@ async function catchUp() {
   try {
     for (;;) {
       const p = await connection.request('get_roadmap', { first_node: roadmap.held.nodes, first_edge: roadmap.held.edges });
-      if (p.generation !== roadmap.generation) {
-        // A reset or a new scene came in between: from 0 in the new one.
+      // A reset or a new scene came in between, or a restarted daemon
+      // holds less than this view (a roadmap never shrinks within a
+      // generation): from 0 in the daemon's roadmap.
+      const shrunk = p.nodes_total < roadmap.held.nodes || p.edges_total < roadmap.held.edges;
+      if (p.generation !== roadmap.generation || shrunk) {
         roadmap.clear(p.generation);
         view.clearPath();
         continue;
@@ -77,7 +80,10 @@ page.deltas = { received: 0, first: null, last: null };
 function onRoadmap(delta) {
   const d = page.deltas;
   // A seq below the last one: the daemon restarted, its roadmap is new.
-  if (d.last !== null && delta.seq < d.last) roadmap.clear(null);
+  const restarted = d.last !== null && delta.seq < d.last;
+  if (restarted) roadmap.clear(null);
+  // A late delta of a generation this view has left (pages took it past).
+  else if (delta.generation !== undefined && roadmap.generation !== null && delta.generation < roadmap.generation) return;
   d.received++;
   if (d.first === null) d.first = delta.seq;
   d.last = delta.seq;
@@ -87,6 +93,11 @@ function onRoadmap(delta) {
 /// Once the roadmap stops growing (solved, paused), the status says how
 /// much it has: a view that lost the last deltas asks for the rest.
 function checkRoadmap(status) {
+  // A generation the deltas have not shown (its first, empty delta lost).
+  if (status.generation !== undefined && status.generation !== roadmap.generation && !catching) {
+    catching = catchUp();
+    return;
+  }
   const still = status.state !== 'running';
   const short = roadmap.held.nodes < status.nodes || roadmap.held.edges < status.edges;
   if (still && short && !catching && performance.now() - lastCatchUp > 1000) catching = catchUp();

@@ -138,14 +138,16 @@ fn a_device_pose_outside_the_bounds_never_becomes_a_node() {
     };
     answer(&mut device, &watch, &state(0));
     let before = control.status().sources.operator;
-    for k in 1..40 {
-        answer(&mut device, &watch, &state(k));
-    }
+    // New poses until the planner has drawn some of them: on a busy machine
+    // its thread may not run an iteration for a while.
+    let mut k = 0;
+    let drawn = common::wait_until(LONG, || {
+        k += 1;
+        answer(&mut device, &watch, &state(k % 40));
+        control.status().sources.operator.drawn > before.drawn
+    });
     let s = control.status();
-    assert!(
-        s.sources.operator.drawn > before.drawn,
-        "the states were drawn: {s:?}"
-    );
+    assert!(drawn, "the states were drawn: {s:?}");
     assert_eq!(
         s.sources.operator.accepted, before.accepted,
         "none became a node: {s:?}"

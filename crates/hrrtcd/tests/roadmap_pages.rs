@@ -88,7 +88,9 @@ fn a_client_that_drops_deltas_catches_up_from_pages_and_a_late_one_gets_everythi
         assert!(Instant::now() < until, "not solved and caught up in time");
         if let Some(Event::Roadmap(d)) = common::next_event(&watch) {
             seen += 1;
-            if !seen.is_multiple_of(3) && !copy.apply(&d) {
+            // Every third delta is lost (`is_multiple_of` is newer than
+            // the workspace's Rust 1.85).
+            if seen % 3 != 2 && !copy.apply(&d) {
                 copy.catch_up(&mut control);
             }
         }

@@ -327,40 +327,61 @@ fn clients_that_never_read_lose_messages_not_the_daemons_memory() {
     d.stop();
 }
 
-#[test]
-fn slow_request_heads_do_not_keep_page_loads_out() {
-    // 100 connections that send a request head one byte at a time (the
-    // slowloris attack) held open and renewed, while real page loads come:
-    // the slow heads hold no connection slot, only places in the pool of
-    // heads, which a newcomer takes from the oldest.
-    let (d, web) = daemon(Some("wall_hole"), false, None);
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let (ready, in_place) = std::sync::mpsc::channel();
-    let slow = {
-        let stop = stop.clone();
-        std::thread::spawn(move || {
-            let mut held: Vec<TcpStream> = Vec::new();
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                held.retain_mut(|s| s.write_all(b"X").is_ok());
-                while held.len() < 100 {
-                    let Ok(mut s) = TcpStream::connect(web) else {
-                        break;
-                    };
-                    let _ = s.write_all(b"GET / HTTP/1.1\r\nX-Slow: ");
-                    held.push(s);
+/// 100 connections from `source` that send a request head one byte at a
+/// time (the slowloris attack), held open and renewed until dropped.
+struct SlowHeads {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl SlowHeads {
+    /// Returns once the first 100 are connected.
+    fn start(source: [u8; 4], web: SocketAddr) -> SlowHeads {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let (ready, in_place) = std::sync::mpsc::channel();
+        let thread = {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut held: Vec<TcpStream> = Vec::new();
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    held.retain_mut(|s| s.write_all(b"X").is_ok());
+                    while held.len() < 100 {
+                        let Ok(mut s) = connect_from(source, web) else {
+                            break;
+                        };
+                        let _ = s.write_all(b"GET / HTTP/1.1\r\nX-Slow: ");
+                        held.push(s);
+                    }
+                    let _ = ready.send(());
+                    // A byte a fifth of a second from each: slow, never silent.
+                    std::thread::sleep(Duration::from_millis(200));
                 }
-                let _ = ready.send(());
-                // A byte a fifth of a second from each: slow, never silent.
-                std::thread::sleep(Duration::from_millis(200));
-            }
-        })
-    };
-    // The slow heads are in before the loads start.
-    in_place
-        .recv_timeout(Duration::from_secs(30))
-        .expect("the slow heads connect");
+            })
+        };
+        in_place
+            .recv_timeout(Duration::from_secs(30))
+            .expect("the slow heads connect");
+        SlowHeads {
+            stop,
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for SlowHeads {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// `n` page loads in a row: how many were served within 2 s, and the
+/// slowest.
+fn page_loads(web: SocketAddr, n: usize) -> (usize, Duration) {
     let (mut served, mut slowest) = (0, Duration::ZERO);
-    for _ in 0..60 {
+    for _ in 0..n {
         let asked = std::time::Instant::now();
         let (code, body) = get(web, "/");
         let took = asked.elapsed();
@@ -369,8 +390,19 @@ fn slow_request_heads_do_not_keep_page_loads_out() {
         }
         slowest = slowest.max(took);
     }
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    slow.join().unwrap();
+    (served, slowest)
+}
+
+#[test]
+fn slow_request_heads_do_not_keep_page_loads_out() {
+    // 100 connections that send a request head one byte at a time (the
+    // slowloris attack) held open and renewed, while real page loads come:
+    // the slow heads hold no connection slot, only places in the pool of
+    // heads, which a newcomer takes from the oldest.
+    let (d, web) = daemon(Some("wall_hole"), false, None);
+    let slow = SlowHeads::start([127, 0, 0, 1], web);
+    let (served, slowest) = page_loads(web, 60);
+    drop(slow);
     assert!(
         served >= 57,
         "{served} of 60 page loads served, the slowest in {slowest:?}"
@@ -417,40 +449,14 @@ fn silent_websockets_and_slow_heads_do_not_keep_a_page_or_a_client_out() {
     let ctx = zmq::Context::new();
     let mut control = Control::new(&ctx, &d.endpoints().control);
     // 100 slow request heads from one host, renewed.
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let slow = {
-        let stop = stop.clone();
-        std::thread::spawn(move || {
-            let mut held: Vec<TcpStream> = Vec::new();
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                held.retain_mut(|s| s.write_all(b"X").is_ok());
-                while held.len() < 100 {
-                    let Ok(mut s) = connect_from([127, 0, 0, 3], web) else {
-                        break;
-                    };
-                    let _ = s.write_all(b"GET / HTTP/1.1\r\nX-Slow: ");
-                    held.push(s);
-                }
-                std::thread::sleep(Duration::from_millis(200));
-            }
-        })
-    };
+    let slow = SlowHeads::start([127, 0, 0, 3], web);
     // 100 silent WebSockets from another host: it gets half the places.
     let mut silent: Vec<Ws> = (0..100)
         .filter_map(|_| silent_ws([127, 0, 0, 2], web))
         .collect();
     assert_eq!(silent.len(), 8, "one address holds half the places");
     // Page loads and a real client, from a third host, each within 2 s.
-    let (mut served, mut slowest) = (0, Duration::ZERO);
-    for _ in 0..40 {
-        let asked = std::time::Instant::now();
-        let (code, body) = get(web, "/");
-        let took = asked.elapsed();
-        if code == 200 && !body.is_empty() && took <= Duration::from_secs(2) {
-            served += 1;
-        }
-        slowest = slowest.max(took);
-    }
+    let (served, slowest) = page_loads(web, 40);
     eprintln!("{served} of 40 page loads within 2 s, the slowest in {slowest:?}");
     assert!(
         served >= 38,
@@ -498,7 +504,6 @@ fn silent_websockets_and_slow_heads_do_not_keep_a_page_or_a_client_out() {
         web_counters(&mut control).closed > closed,
         "no silent client was closed"
     );
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    slow.join().unwrap();
+    drop(slow);
     d.stop();
 }

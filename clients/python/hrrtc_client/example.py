@@ -92,17 +92,19 @@ def run(args) -> int:
         if not status.solved:
             print(f"not solved within {args.timeout} s: {status.nodes} nodes")
             return 2
-        # Planning has stopped: the roadmap the deltas carried, whole.
-        roadmap.catch_up(control)
+        # Planning has stopped, but the last deltas may still be on their
+        # way: pages until the roadmap is the one the status counts.
+        try:
+            roadmap.complete(control)
+        except TimeoutError as e:
+            print(f"the roadmap rebuilt here differs from the daemon's: {e}", file=sys.stderr)
+            return 1
         path = control.get_path()
         print(f"solved in {path.time_s:.2f} s: {len(path.waypoints)} waypoints, "
               f"length {path.length:.3f}; roadmap {len(roadmap.nodes)} nodes and "
               f"{len(roadmap.edges)} edges (status: {status.nodes}, {status.edges}), "
               f"{roadmap.gaps} gaps filled from {roadmap.pages} pages; "
               f"{answered} feedback messages answered this device")
-        if (len(roadmap.nodes), len(roadmap.edges)) != (status.nodes, status.edges):
-            print("the roadmap rebuilt here differs from the daemon's", file=sys.stderr)
-            return 1
         if answered == 0:
             print("no feedback answered this device's states", file=sys.stderr)
             return 1

@@ -4,11 +4,14 @@ when some were lost, from `get_roadmap` pages (proto/PROTOCOL.md section 9).
 `Roadmap` holds nodes [0, n) and edges [0, e) of one generation. `take`
 accepts any delta or page and keeps what lies past what it holds, so
 nothing is taken twice; a delta that starts beyond it is a gap, and
-`catch_up` pages from where it stands until the daemon has nothing more.
+`catch_up` pages from where it stands until the daemon has nothing more,
+and `complete`, once planning has stopped, until it holds what the status
+counts.
 """
 
 from __future__ import annotations
 
+import time
 from typing import List, Optional, Tuple
 
 from .messages import Pose, RoadmapDelta, RoadmapPage
@@ -64,6 +67,28 @@ class Roadmap:
             self.take(page)
             if not page.nodes and not page.edges:
                 return page
+
+    def complete(self, control, timeout: float = 30.0, every: float = 0.2) -> RoadmapPage:
+        """Once planning has stopped: pages until this roadmap holds what
+        the status counts. Deltas trail the roadmap by a few report periods,
+        after a solution too (PROTOCOL.md section 9), so one catch-up right
+        after `solved` may still be short. Raises TimeoutError when the
+        roadmap is still short after `timeout` seconds."""
+        until = time.monotonic() + timeout
+        while True:
+            # The status first: once planning has stopped its totals are
+            # final, and a catch-up after it holds them once they are carried.
+            status = control.get_status()
+            page = self.catch_up(control)
+            held = (len(self.nodes), len(self.edges))
+            if (status.state != "running" and status.generation == self.generation
+                    and held == (status.nodes, status.edges)):
+                return page
+            if time.monotonic() >= until:
+                raise TimeoutError(
+                    f"roadmap short after {timeout} s: holds {held}, status "
+                    f"{status.state} counts {(status.nodes, status.edges)}")
+            time.sleep(every)
 
     def on_delta(self, delta: RoadmapDelta, control) -> None:
         """Takes a delta, catching up by pages when it does not join on. A

@@ -71,7 +71,7 @@ def test_a_client_that_loses_deltas_rebuilds_the_roadmap_from_pages(daemon):
         if status.solved:
             break
     assert status.solved
-    roadmap.catch_up(control)
+    roadmap.complete(control)
     status = control.get_status()
     assert (len(roadmap.nodes), len(roadmap.edges)) == (status.nodes, status.edges)
     assert roadmap.generation == status.generation

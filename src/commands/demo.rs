@@ -343,6 +343,11 @@ fn print_summary(summary: &Summary, report: &NetReport, time_limit: f64) {
         "  of the operator's, projected out of contact: {} ({} added), moved {:.2} mm and {:.2}° on average, at most {:.2} mm and {:.2}°",
         p.drawn, p.accepted, m.mean_mm, m.mean_deg, m.max_mm, m.max_deg
     );
+    let i = &s.sources.inserted;
+    println!(
+        "  of the contact iterations, insertion probes: {} ({} pushed in)",
+        i.drawn, i.accepted
+    );
     let a = &s.adaptive;
     println!(
         "  at the end: contact spread {:.2} × the paper's, α drawn with {:.2}{}",

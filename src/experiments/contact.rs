@@ -7,7 +7,7 @@
 //! (contact on one plane, the paper's fixed spread and α) with the person,
 //! the baseline each row is compared with on the same seeds; and one row
 //! per part taken away in turn: the multi-surface settling, the adaptive
-//! spread, the adaptive α, and the three terms of the paper's ellipse
+//! spread, the adaptive α, the insertion probes, and the three terms of the paper's ellipse
 //! (force → area, φ → elongation, motion → direction).
 
 use hrrtc_core::contact::{EllipseParams, Extensions, InteractiveSettings};
@@ -53,6 +53,14 @@ fn scene_rows(scene: &'static str) -> Vec<Row> {
             "without adaptive α",
             Extensions {
                 adaptive_alpha: false,
+                ..all
+            },
+            paper,
+        ),
+        person(
+            "without insertion probes",
+            Extensions {
+                insertion: false,
                 ..all
             },
             paper,

@@ -104,7 +104,7 @@ pub fn table(title: &str, rows: &[Row], summaries: &[Summary], cap: f64) -> Stri
 }
 
 /// The columns of the runs' CSV, in order: one line per run.
-const RUN_COLUMNS: [&str; 37] = [
+const RUN_COLUMNS: [&str; 39] = [
     "scenario",
     "scene",
     "alpha",
@@ -142,6 +142,8 @@ const RUN_COLUMNS: [&str; 37] = [
     "projected_max_deg",
     "operator_nodes_in_passages",
     "contact_in_passages",
+    "inserted_drawn",
+    "inserted_accepted",
 ];
 
 /// One line per run, in [`RUN_COLUMNS`].
@@ -180,7 +182,7 @@ fn quoted(field: &str) -> String {
 }
 
 /// A run's fields in [`RUN_COLUMNS`], formatted as the file has them.
-fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 37] {
+fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 39] {
     let c = &x.counters;
     let source = |k: &str| x.path_sources.get(k).copied().unwrap_or(0);
     [
@@ -235,6 +237,8 @@ fn run_fields(label: &str, r: &Row, seed: u64, x: &RunResult) -> [String; 37] {
                 .iter()
                 .map(|t| format!("{}/{}", t.contact_accepted, t.contact_drawn)),
         ),
+        c.inserted.drawn.to_string(),
+        c.inserted.accepted.to_string(),
     ]
 }
 

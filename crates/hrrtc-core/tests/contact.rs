@@ -637,11 +637,6 @@ fn tilted_planner_with(scene: &Scene, extensions: Extensions) -> InteractivePlan
     .unwrap()
 }
 
-/// H-RRT-C with the default settings on the tilted-face scene.
-fn tilted_planner(scene: &Scene) -> InteractivePlanner {
-    tilted_planner_with(scene, Extensions::default())
-}
-
 #[test]
 fn contact_iterations_feed_the_roadmap_and_nan_never_enters_it() {
     let (scene, on, n) = tilted(0.0005);
@@ -822,7 +817,15 @@ fn an_unchanged_device_draws_a_machine_sample_instead_of_idling() {
 #[test]
 fn the_planner_samples_the_ellipse_the_operator_state_carries() {
     let (scene, on, n) = tilted_with(0.0005, GOAL_CAGE);
-    let mut p = tilted_planner(&scene);
+    // Insertion probes place contact nodes off the ellipse, on purpose
+    // (tests/insertion.rs): this test is about the contact samples.
+    let mut p = tilted_planner_with(
+        &scene,
+        Extensions {
+            insertion: false,
+            ..Extensions::default()
+        },
+    );
     let d = detector(&scene);
     let reading = DeviceReading {
         pose: on,

@@ -326,7 +326,13 @@ fn in_the_tube(extensions: Extensions, n: usize) -> (u64, u64, Real) {
 
 #[test]
 fn the_planner_draws_in_the_tube_with_every_wall_kept_and_a_spread_that_adapts() {
-    let (drawn, accepted, scale) = in_the_tube(Extensions::default(), 3000);
+    // Without insertion probes, which take a quarter of the contact
+    // iterations and are not drawn in the ellipse (tests/insertion.rs).
+    let all = Extensions {
+        insertion: false,
+        ..Extensions::default()
+    };
+    let (drawn, accepted, scale) = in_the_tube(all, 3000);
     let (drawn_1, accepted_1, scale_1) = in_the_tube(Extensions::single_plane(), 3000);
     // An operator who never moves is stuck: the adaptive α gives half the
     // iterations to machine samples (one plane keeps α = 0.1).

@@ -41,6 +41,7 @@
 use super::adaptive::{AlphaAdapter, SpreadAdapter};
 use super::ellipse::{Ellipse, EllipseParams};
 use super::haptic_sampling::haptic_sampling;
+use super::insertion::Insertion;
 use super::operator::OperatorState;
 use super::shooter::{ContactShooter, Rejection, ShooterKind, ShooterParams};
 use crate::geometry::collision::CollisionWorld;
@@ -48,6 +49,7 @@ use crate::planner::{Added, BiRrt, Planner, PlannerBase, PlannerError, PlannerSe
 use crate::projection::{Projected, ProjectionMode, Projector};
 use crate::rng::Rng;
 use crate::roadmap::NodeSource;
+use crate::validation::EdgeCheck;
 use crate::{Config, Real};
 pub use hrrtc_params::{Alpha, ParamError};
 
@@ -104,6 +106,11 @@ pub struct Extensions {
     /// operator's α throughout.
     #[serde(default)]
     pub adaptive_alpha: bool,
+    /// In contact, a share of the contact iterations squares the part to
+    /// the touched wall and pushes it in ([`super::insertion`]). Absent
+    /// from settings saved before it existed, which then had it off.
+    #[serde(default)]
+    pub insertion: bool,
 }
 
 /// The share of random iterations while the part is in contact.
@@ -131,6 +138,10 @@ impl ContactShare {
 }
 /// Nearest nodes per component a greedy connection tries.
 pub const GREEDY_NEIGHBORS: usize = 3;
+/// The share of contact iterations that are insertion probes (with the
+/// `insertion` extension): a quarter, so that the paper's contact samples
+/// keep three quarters of what they had.
+pub const INSERTION_SHARE: f64 = 0.25;
 
 impl Extensions {
     /// Algorithm 2 as the paper writes it.
@@ -144,6 +155,7 @@ impl Extensions {
             multi_surface: false,
             adaptive_spread: false,
             adaptive_alpha: false,
+            insertion: false,
         }
     }
 
@@ -154,6 +166,7 @@ impl Extensions {
             multi_surface: false,
             adaptive_spread: false,
             adaptive_alpha: false,
+            insertion: false,
             ..Extensions::default()
         }
     }
@@ -170,6 +183,7 @@ impl Default for Extensions {
             multi_surface: true,
             adaptive_spread: true,
             adaptive_alpha: true,
+            insertion: true,
         }
     }
 }
@@ -205,6 +219,11 @@ pub struct SourceCounters {
     /// space (drawn), freed and added (accepted), or not (rejected); their
     /// nodes are operator nodes, also counted in `operator`.
     pub projected: SourceCounter,
+    /// Insertion probes (contact iterations, also counted in `contact`):
+    /// drawn, pushed in by more than δ (accepted), or not (rejected, the
+    /// squared part not free or not joined).
+    #[serde(default)]
+    pub inserted: SourceCounter,
     /// How far the accepted projections moved the part: sums and largest,
     /// in micrometres and millidegrees.
     pub projected_um_sum: u64,
@@ -231,6 +250,7 @@ impl std::ops::AddAssign for SourceCounters {
             (&mut self.operator, c.operator),
             (&mut self.contact, c.contact),
             (&mut self.projected, c.projected),
+            (&mut self.inserted, c.inserted),
         ] {
             a.drawn += b.drawn;
             a.accepted += b.accepted;
@@ -289,6 +309,10 @@ pub struct InteractivePlanner {
     mode: Option<Mode>,
     spread: SpreadAdapter,
     progress: AlphaAdapter,
+    insertion: Insertion,
+    /// Whether a contact iteration is a probe, and where it is placed: a
+    /// stream apart, so that without the extension nothing else changes.
+    insertion_rng: Rng,
 }
 
 impl InteractivePlanner {
@@ -332,7 +356,10 @@ impl InteractivePlanner {
             base.problem.space.radius,
             settings.extensions.projection,
         );
+        let insertion = Insertion::new(world, base.settings.resolution, base.problem.space.radius);
         Ok(InteractivePlanner {
+            insertion,
+            insertion_rng: Rng::new(seed ^ 0x1A5E_471A_5E47_1A5E),
             birrt: BiRrt::from_base(base),
             settings,
             shooter,
@@ -427,9 +454,14 @@ impl InteractivePlanner {
         }
     }
 
-    /// Lines 2–4 of Algorithm 2: HapticSampling, then Add_Tree.
+    /// Lines 2–4 of Algorithm 2: HapticSampling, then Add_Tree; or, with
+    /// the `insertion` extension, a share of them an insertion probe.
     fn contact_iteration(&mut self, state: OperatorState) {
         if state.contact.is_none() {
+            return;
+        }
+        if self.settings.extensions.insertion && self.insertion_rng.uniform() < INSERTION_SHARE {
+            self.probe_iteration(state);
             return;
         }
         self.mode = Some(Mode::Contact);
@@ -459,6 +491,52 @@ impl InteractivePlanner {
                     Rejection::NoPoint => &mut self.counters.contact_no_point,
                 } += 1;
             }
+        }
+    }
+
+    /// An insertion probe ([`super::insertion`]): the part squared to the
+    /// touched wall in front of it, added as a contact node, and pushed in
+    /// as far as it goes free; the node it reaches is added and joined to
+    /// the first.
+    fn probe_iteration(&mut self, state: OperatorState) {
+        let Some(wall) = self.insertion.wall(&state) else {
+            return;
+        };
+        self.mode = Some(Mode::Contact);
+        self.counters.contact.drawn += 1;
+        self.counters.inserted.drawn += 1;
+        let probe = self
+            .insertion
+            .draw(&state.q_device, &wall, &mut self.insertion_rng);
+        let Some(entry) = self.insert(&probe.entry, NodeSource::Contact).node else {
+            self.counters.contact.rejected += 1;
+            self.counters.inserted.rejected += 1;
+            return;
+        };
+        self.counters.contact.accepted += 1;
+        let base = self.birrt.base();
+        let space = &base.problem.space;
+        let reached = match base.validator.check_edge(&probe.entry, &probe.target) {
+            EdgeCheck::Valid => Some(probe.target),
+            EdgeCheck::Blocked { t } if t > 0.0 => {
+                Some(space.interpolate(&probe.entry, &probe.target, t))
+            }
+            EdgeCheck::Blocked { .. } => None,
+        }
+        .filter(|r| space.distance(&probe.entry, r) > base.settings.resolution);
+        let Some(reached) = reached else {
+            self.counters.inserted.rejected += 1;
+            return;
+        };
+        match self.insert(&reached, NodeSource::Contact).node {
+            Some(inner) => {
+                let roadmap = &mut self.birrt.base_mut().roadmap;
+                if !roadmap.same_component(entry, inner) {
+                    roadmap.connect(entry, inner);
+                }
+                self.counters.inserted.accepted += 1;
+            }
+            None => self.counters.inserted.rejected += 1,
         }
     }
 

@@ -15,6 +15,9 @@
 //!   (H-RRT-C) or of the plane (I-RRT-C) into a contact configuration.
 //! - [`haptic_sampling`](mod@haptic_sampling): Algorithm 1,
 //!   [`haptic_sampling()`], which composes the ellipse and the shooter.
+//! - [`insertion`]: insertion probes, the part squared to the wall the
+//!   operator presses on and pushed in (hrrtc's, where a person jams at an
+//!   opening's mouth).
 //! - [`adaptive`]: the spread and α that adapt to the acceptance of recent
 //!   draws and to the operator's progress (hrrtc's, from section VI).
 //! - [`interactive`]: Algorithm 2, [`InteractivePlanner`], authority sharing
@@ -26,6 +29,7 @@
 pub mod adaptive;
 pub mod ellipse;
 pub mod haptic_sampling;
+pub mod insertion;
 pub mod interactive;
 pub mod multi_surface;
 pub mod operator;

@@ -238,6 +238,12 @@ pub struct Sources {
     /// counted in `operator`), or not. Absent from daemons before it.
     #[serde(default)]
     pub projected: SourceCounts,
+    /// Insertion probes, contact iterations that square the part to the
+    /// wall the operator presses on and push it in (also counted in
+    /// `contact`): drawn, pushed in by more than δ and added, or not.
+    /// Absent from daemons before them.
+    #[serde(default)]
+    pub inserted: SourceCounts,
     /// Human-mode iterations that drew nothing, because `q_device` had not
     /// moved by the edge-validation step since the last one inserted: only at
     /// α = 0 (otherwise such an iteration draws a random sample).

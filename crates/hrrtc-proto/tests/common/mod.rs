@@ -240,6 +240,12 @@ pub fn status() -> Status {
                 accepted: 81,
                 rejected: 14,
             },
+            // A quarter of the contact iterations, as the planner draws them.
+            inserted: SourceCounts {
+                drawn: 86,
+                accepted: 9,
+                rejected: 77,
+            },
             unchanged: 0,
         },
         dropped: Dropped {

@@ -190,6 +190,7 @@ fn sources(c: &SourceCounters) -> Sources {
         operator: one(&c.operator),
         contact: one(&c.contact),
         projected: one(&c.projected),
+        inserted: one(&c.inserted),
         unchanged: c.operator_unchanged,
     }
 }

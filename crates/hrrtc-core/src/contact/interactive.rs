@@ -31,6 +31,10 @@
 //! - operator and contact nodes connect greedily, islands grow, and an
 //!   operator node blocked at a mouth tries a local plan
 //!   ([`crate::planner::PlannerBase::add_configuration_greedy`]).
+//! - in contact, a quarter of the contact iterations are insertion
+//!   probes: the part squared to the wall the operator presses it on and
+//!   pushed straight in ([`super::insertion`]), where a person jams at an
+//!   opening's mouth.
 //!
 //! and, from the paper's future work (section VI, issue 23):
 //! - contact samples keep every surface the part touches, not one plane

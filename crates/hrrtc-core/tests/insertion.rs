@@ -149,7 +149,8 @@ fn a_jammed_operator_is_helped_through_the_hole_by_insertion_probes() {
     // Every waypoint is free for the planner.
     let v = &with.base().validator;
     assert!(path.waypoints.iter().all(|q| v.is_free(q)));
-    // Without the probes the same iterations do not get through.
+    // Without the probes the same iterations, on the same seed, do not get
+    // through (a paired claim: one seed, deterministic).
     let without = run(Extensions {
         insertion: false,
         ..Extensions::default()

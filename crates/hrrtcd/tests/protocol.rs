@@ -1,6 +1,7 @@
 //! What PROTOCOL.md promises a front-end author, checked over loopback the
 //! way such an author would meet it: contact is the daemon's (the device's
-//! `contact` field is informative), I-RRT-C shows its plane and no ellipse,
+//! `contact` field is informative) and a quarter of its contact iterations
+//! are insertion probes, I-RRT-C shows its plane and no ellipse,
 //! a device pose outside the bounds never becomes a node, a refused state is
 //! not counted as missing, and `get_params` says what is in force. And what
 //! it answers of an integrator's questions (issue 26): `set_params` is all
@@ -97,6 +98,21 @@ fn contact_is_the_daemons_and_the_feedback_shows_the_plane_it_samples() {
     // A push straight into the wall: a disk whose area is gain × 4 N.
     assert_eq!(ellipse.phi, 0.0);
     assert!((ellipse.area - 0.004 * 4.0).abs() < 1e-6, "{ellipse:?}");
+
+    // The daemon's planner runs the insertion probes too: a quarter of its
+    // contact iterations (all of them come after the device reached the
+    // wall), counted in status.sources.inserted.
+    let mut last = None;
+    let quarter = common::wait_until(LONG, || {
+        answer(&mut device, &watch, &near);
+        let s = control.status().sources;
+        last = Some(s);
+        s.contact.drawn > 400
+    });
+    let s = last.expect("a status");
+    assert!(quarter, "{s:?}");
+    let share = s.inserted.drawn as f64 / s.contact.drawn as f64;
+    assert!((0.15..0.35).contains(&share), "{s:?}");
 
     // I-RRT-C samples the whole plane: the plane, and no ellipse.
     set(

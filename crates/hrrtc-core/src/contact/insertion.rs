@@ -19,8 +19,10 @@
 //! - **the wall**: of the surfaces the part touches (and the paper's
 //!   sampling plane), the one the part meets most end-on: whose normal n
 //!   one of the part's frame axes (for a bar or a plate, its principal
-//!   axes) is most nearly parallel to. At a mouth that is the wall around
-//!   the opening, not the rim's edge the part's corner rests on;
+//!   axes) is most nearly parallel to, each axis weighed by the part's
+//!   length along it. At a mouth that is usually the wall around the
+//!   opening, which the part's long axis meets nearly square, rather than
+//!   an inner face of the opening one of its short axes lies along;
 //! - **square**: that axis is turned onto −n by the smallest rotation;
 //!   then, when the touched obstacle is a box with an axis in the wall's
 //!   plane (a box's edges, which for a wall of boxes are the opening's
@@ -33,13 +35,15 @@
 //!   [`LATERAL_SIGMA`] per axis (how far a jammed part's centre is from the
 //!   opening's axis);
 //! - **push**: the part is moved straight along −n by [`DEPTH_RADII`] part
-//!   radii; the planner keeps the motion up to the first collision, as an
-//!   RRT extension does.
+//!   radii, or to the scene's bounds if they come first ([`Probe::within`]);
+//!   the planner keeps the motion up to the first collision, as an RRT
+//!   extension does.
 
 use super::operator::OperatorState;
 use crate::geometry::collision::CollisionWorld;
 use crate::na::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use crate::rng::Rng;
+use crate::space::ConfigSpace;
 use crate::{Config, Real};
 
 /// How far a probe pushes, in part radii: a part must travel its own
@@ -59,6 +63,37 @@ const IN_PLANE: Real = 0.1;
 pub struct Probe {
     pub entry: Config,
     pub target: Config,
+}
+
+impl Probe {
+    /// The probe with its push cut where the part's reference point would
+    /// leave `space`'s bounds (a push from a wall near the scene's edge,
+    /// or turned towards it, is kept up to there instead of refused).
+    pub fn within(&self, space: &ConfigSpace) -> Probe {
+        let (e, d) = (
+            self.entry.translation.vector,
+            self.target.translation.vector - self.entry.translation.vector,
+        );
+        let t = (0..3)
+            .filter(|&i| d[i] != 0.0)
+            .map(|i| {
+                let bound = if d[i] > 0.0 {
+                    space.max[i]
+                } else {
+                    space.min[i]
+                };
+                (bound - e[i]) / d[i]
+            })
+            .fold(1.0, Real::min)
+            .max(0.0);
+        // Clamped too: `e + d·t` can round one step past the bound, and
+        // `ConfigSpace::contains` would refuse it.
+        let end = Vector3::from_fn(|i, _| (e[i] + d[i] * t).clamp(space.min[i], space.max[i]));
+        Probe {
+            target: Isometry3::from_parts(Translation3::from(end), self.entry.rotation),
+            ..*self
+        }
+    }
 }
 
 /// A wall a probe may square the part to.
@@ -110,7 +145,7 @@ impl Insertion {
     }
 
     /// The wall of `state` the part meets most end-on (see the module
-    /// documentation); `None` out of contact.
+    /// documentation); `None` out of contact. Of equal ones, the last.
     pub fn wall(&self, state: &OperatorState) -> Option<Wall> {
         let contact = state.contact?;
         let plane = Wall {
@@ -124,9 +159,16 @@ impl Insertion {
             obstacle: s.obstacle,
         });
         let r = state.q_device.rotation;
+        // Each axis weighs by the part's length along it, so that a bar
+        // turned 10° at a hole's mouth squares to the wall its long axis
+        // meets (0.08 m × cos 10°), not to the hole's inner face its short
+        // axis lies along (0.025 m × cos 0°).
         let end_on = |w: &Wall| {
             (0..3)
-                .map(|i| (r * Vector3::ith(i, 1.0)).dot(&w.normal).abs())
+                .map(|i| {
+                    let length = self.extent[i][0] + self.extent[i][1];
+                    length * (r * Vector3::ith(i, 1.0)).dot(&w.normal).abs()
+                })
                 .fold(0.0, Real::max)
         };
         std::iter::once(plane)
@@ -199,7 +241,7 @@ fn roll_to(
         for i in (0..3).filter(|&i| i != axis) {
             let a = r * Vector3::ith(i, 1.0);
             // The signed angle about the normal from a to b, folded into
-            // (−45°, 45°]: the axes are lines, and either other axis will do.
+            // [−45°, 45°]: the axes are lines, and either other axis will do.
             let angle = a.cross(&b).dot(normal).atan2(a.dot(&b));
             let quarter = std::f32::consts::FRAC_PI_2 as Real;
             let folded = angle - quarter * (angle / quarter).round();
@@ -284,11 +326,38 @@ mod tests {
     }
 
     #[test]
+    fn a_push_that_would_leave_the_bounds_stops_at_them() {
+        let space = ConfigSpace::new(
+            Point3::new(-1.0, -0.15, -0.15),
+            Point3::new(1.0, 0.15, 0.15),
+            0.0875,
+        );
+        let at = |x: Real, y: Real| Isometry3::translation(x, y, 0.0);
+        // Pushed along (0.85, -0.53, 0): y leaves first, at y = -0.15.
+        let p = Probe {
+            entry: at(0.6, -0.03),
+            target: at(0.6 + 0.85 * 0.35, -0.03 - 0.53 * 0.35),
+        };
+        let within = p.within(&space);
+        assert!(space.contains(&within.target));
+        let cut = within.target.translation.vector;
+        assert!((cut.y + 0.15).abs() < 1e-5, "{cut:?}");
+        let along = (cut.x - 0.6) / 0.85;
+        assert!((along - 0.12 / 0.53).abs() < 1e-4, "{cut:?}");
+        // Inside the bounds all the way: unchanged.
+        let q = Probe {
+            entry: at(0.0, 0.0),
+            target: at(0.35, 0.0),
+        };
+        assert_eq!(q.within(&space), q);
+    }
+
+    #[test]
     fn the_end_nearest_the_wall_leads_and_a_frame_without_edges_in_the_plane_keeps_the_roll() {
         // The bar nearly upright over a floor, its −x end down.
         let held = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -1.45);
         let q = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.2), held);
-        // A frame whose axes all leave the floor's plane by 45° or more.
+        // A frame whose axes all leave the floor's plane by 30° or more.
         let frame = UnitQuaternion::from_axis_angle(
             &Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)),
             std::f32::consts::FRAC_PI_4,

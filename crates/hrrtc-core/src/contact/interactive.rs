@@ -224,8 +224,10 @@ pub struct SourceCounters {
     /// nodes are operator nodes, also counted in `operator`.
     pub projected: SourceCounter,
     /// Insertion probes (contact iterations, also counted in `contact`):
-    /// drawn, pushed in by more than δ (accepted), or not (rejected, the
-    /// squared part not free or not joined).
+    /// drawn, pushed in by more than δ and the push's end added
+    /// (accepted), or not (rejected: the squared part not free or out of
+    /// the bounds, or the push not past δ). A probe whose squared part was
+    /// refused counts in `contact.rejected` with no `contact_*` reason.
     #[serde(default)]
     pub inserted: SourceCounter,
     /// How far the accepted projections moved the part: sums and largest,
@@ -511,7 +513,8 @@ impl InteractivePlanner {
         self.counters.inserted.drawn += 1;
         let probe = self
             .insertion
-            .draw(&state.q_device, &wall, &mut self.insertion_rng);
+            .draw(&state.q_device, &wall, &mut self.insertion_rng)
+            .within(&self.birrt.base().problem.space);
         let Some(entry) = self.insert(&probe.entry, NodeSource::Contact).node else {
             self.counters.contact.rejected += 1;
             self.counters.inserted.rejected += 1;

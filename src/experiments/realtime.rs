@@ -220,6 +220,8 @@ fn run_result(summary: &Summary, report: &NetReport, cap: f64, cpu_s: f64) -> Ru
             random: counter(&s.sources.random),
             operator: counter(&s.sources.operator),
             contact: counter(&s.sources.contact),
+            projected: counter(&s.sources.projected),
+            inserted: counter(&s.sources.inserted),
             operator_unchanged: s.sources.unchanged,
             ..SourceCounters::default()
         },
